@@ -29,12 +29,12 @@ designs: venv
 test: venv
 	$(BIN)/lint-imports
 	$(BIN)/python -m pytest -m "not slow" -q $(PYTEST_ARGS)
-	$(BIN)/mgrs-design check
+	$(BIN)/mgrs-design check --rebuild
 
 test-all: venv
 	$(BIN)/lint-imports
 	$(BIN)/python -m pytest -q $(PYTEST_ARGS)
-	$(BIN)/mgrs-design check
+	$(BIN)/mgrs-design check --rebuild
 
 bench: venv
 	@set -e; for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b; done

@@ -7,15 +7,35 @@ named, booleans are not numbers, numbers are finite, bounds are checked. Every f
 
 from __future__ import annotations
 
+import hashlib
 import math
 import tomllib
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from .errors import InputError
 
-__all__ = ["load_toml", "Table"]
+__all__ = ["load_toml", "Table", "recording_reads"]
+
+_READS: ContextVar[dict | None] = ContextVar("mgrs_design_toml_reads", default=None)
+
+
+@contextmanager
+def recording_reads():
+    """Record the sha256 of the exact bytes every :func:`load_toml` parses inside the block.
+
+    Yields a dict ``{resolved path: sha256 hex}`` filled as files are read, so a provenance
+    hash is taken from the bytes that were parsed, never from a second read of the file.
+    """
+    rec: dict[str, str] = {}
+    token = _READS.set(rec)
+    try:
+        yield rec
+    finally:
+        _READS.reset(token)
 
 
 class _Missing:
@@ -30,8 +50,11 @@ def load_toml(path: str | Path) -> dict[str, Any]:
     """Parse a TOML file, turning syntax errors and missing files into :class:`InputError`."""
     path = Path(path)
     try:
-        with path.open("rb") as fh:
-            return tomllib.load(fh)
+        data = path.read_bytes()            # read once: parsed and (when recorded) hashed
+        rec = _READS.get()
+        if rec is not None:
+            rec[str(path.resolve())] = hashlib.sha256(data).hexdigest()
+        return tomllib.loads(data.decode("utf-8"))
     except FileNotFoundError:
         raise InputError(path, "<file>", "an existing TOML file", "<missing>") from None
     except OSError as exc:  # a directory, no permission, ...

@@ -37,7 +37,8 @@ from .shaping import LoopWeights, load_weights
 __all__ = [
     "DesignInputs", "DesignResult", "load_inputs", "synthesize", "artifact_document",
     "design_loops", "write_design_files", "weight_file", "MISSION_FILE", "THRUSTER_FILE",
-    "DESIGNS_DIR", "band_inverse_weight_max", "scaled_realization",
+    "DESIGNS_DIR", "band_inverse_weight_max", "scaled_realization", "design_set_files",
+    "write_design_set",
 ]
 
 MISSION_FILE = Path("weights") / "mission.toml"
@@ -75,6 +76,7 @@ class DesignInputs:
     weights: LoopWeights
     row_norms: np.ndarray
     files: tuple[Path, ...]
+    parsed: dict = field(default_factory=dict, compare=False, repr=False)
 
 
 def load_inputs(loop: str, root: str | Path = ".") -> DesignInputs:
@@ -87,13 +89,16 @@ def load_inputs(loop: str, root: str | Path = ".") -> DesignInputs:
     """
     from .thrusters import configuration_matrix, load_geometry, row_l1_norms
 
+    from .config import recording_reads
+
     root = Path(root)
-    mission = load_mission(root / MISSION_FILE)
-    row_norms = np.asarray(row_l1_norms(configuration_matrix(load_geometry(root / THRUSTER_FILE))),
-                           dtype=float)
-    weights = load_weights(root / weight_file(loop), mission, row_norms, loop=loop)
+    with recording_reads() as parsed:      # provenance = sha256 of the bytes parsed here
+        mission = load_mission(root / MISSION_FILE)
+        row_norms = np.asarray(row_l1_norms(configuration_matrix(load_geometry(
+            root / THRUSTER_FILE))), dtype=float)
+        weights = load_weights(root / weight_file(loop), mission, row_norms, loop=loop)
     return DesignInputs(loop, root, mission, weights, row_norms,
-                        (MISSION_FILE, THRUSTER_FILE, weight_file(loop)))
+                        (MISSION_FILE, THRUSTER_FILE, weight_file(loop)), dict(parsed))
 
 
 @dataclass(frozen=True)
@@ -280,7 +285,7 @@ def artifact_document(result: DesignResult, *, version: str | None = None) -> di
     # frequency-domain specifications; see interconnect.generalized_plant_discrete)
     Pd = {**_abcd(generalized_plant_discrete(loop, mission, inp.weights, dt)),
           "dt": float(dt), "method": DISCRETE_METHOD}
-    digest, per_file = inputs_sha256(inp.files, inp.root)
+    digest, per_file = inputs_sha256(inp.files, inp.root, parsed=inp.parsed or None)
     doc = {
         "schema": SCHEMA_NAME,
         "loop": loop,
@@ -372,20 +377,41 @@ def design_loops(loops: Iterable[str], root: str | Path = ".", *, write: bool = 
             for (result, doc), paths in zip(made, _write_all([doc for _, doc in made], root))]
 
 
-def _write_all(docs: Sequence[dict], root: Path) -> list[tuple[Path, Path]]:
-    """Write the JSON and header of every document as one set: a failure or Ctrl-C while
-    writing leaves all the previous files (the same bytes as :func:`write_design_files`)."""
+def design_set_files(docs: Sequence[dict]) -> dict[str, str]:
+    """``{file name: text}`` of the design set for ``docs``: each loop's canonical JSON and the
+    C header generated from exactly that JSON (validated; same bytes as
+    :func:`write_design_files`)."""
     from .artifact.c_header import header_text
-    from .artifact.io import Design, atomic_write_texts, canonical_json, validate_document
+    from .artifact.io import Design, canonical_json, validate_document
 
-    items, paths = [], []
+    files = {}
     for doc in docs:
-        jpath = root / DESIGNS_DIR / f"{doc['loop']}.json"
+        jpath = DESIGNS_DIR / f"{doc['loop']}.json"
         text = canonical_json(doc)
         plain = json.loads(text)
         validate_document(plain, str(jpath))
-        hpath = jpath.with_suffix(".h")
-        items += [(jpath, text), (hpath, header_text(Design.from_document(plain, jpath)))]
-        paths.append((jpath, hpath))
-    atomic_write_texts(items)
-    return paths
+        files[jpath.name] = text
+        files[jpath.with_suffix(".h").name] = header_text(Design.from_document(plain, jpath))
+    return files
+
+
+def _write_all(docs: Sequence[dict], root: Path) -> list[tuple[Path, Path]]:
+    """Commit the JSON and header of every document as one output set
+    (:func:`mgrs_design.artifact.outputset.commit_set`): the other declared loops' current
+    files are carried over, and a failure, Ctrl-C or kill at any moment leaves either the
+    entire previous ``designs/`` or the entire new one."""
+    from .artifact.designset import set_members
+    from .artifact.io import LOOPS as DECLARED
+    from .artifact.outputset import commit_set
+
+    files = design_set_files(docs)
+    commit_set(root / DESIGNS_DIR, files,
+               carry=[m for m in set_members(DECLARED) if m not in files],
+               keep_other_files=True)
+    return [(root / DESIGNS_DIR / f"{d['loop']}.json", root / DESIGNS_DIR / f"{d['loop']}.h")
+            for d in docs]
+
+
+def write_design_set(docs: Sequence[dict], root: str | Path = ".") -> list[tuple[Path, Path]]:
+    """Write validated documents to ``root/designs`` as one output set (see :func:`_write_all`)."""
+    return _write_all(docs, Path(root))

@@ -40,7 +40,8 @@ def root(tmp_path):
     """A scratch repository root: weights/ and designs/ (JSON and headers) copied."""
     shutil.copytree(REPO / "weights", tmp_path / "weights")
     (tmp_path / "designs").mkdir()
-    for f in sorted((REPO / "designs").glob("*.json")) + sorted((REPO / "designs").glob("*.h")):
+    for f in (sorted((REPO / "designs").glob("*.json")) + sorted((REPO / "designs").glob("*.h"))
+              + [REPO / "designs" / "SHA256SUMS"]):
         shutil.copy2(f, tmp_path / "designs" / f.name)
     return tmp_path
 
@@ -133,9 +134,6 @@ def test_brief_bad_weight_file_leaves_designs_intact(capsys, root):
 
 # -- design artifacts ----------------------------------------------------------------------------
 def test_brief_truncated_design_json_is_one_line(capsys, root):
-    for f in (root / "designs").glob("*.json"):
-        if f.name != "pitch.json":
-            f.unlink()
     p = root / "designs" / "pitch.json"
     p.write_text(p.read_text()[:5000])
     line = _one_line(capsys, "check", "--root", root)
@@ -152,15 +150,21 @@ def test_brief_output_directory_is_a_file(capsys, root):
 
 
 def test_brief_unwritable_designs_dir_is_one_line_and_keeps_files(capsys, root, monkeypatch):
+    import os
+
     before = _digests(root / "designs")
+    real = os.mkdir
 
-    def denied(*args, dir=None, prefix="", suffix="", **kw):  # what a read-only directory does
-        raise PermissionError(13, "Permission denied", str(Path(dir) / f"{prefix}abc{suffix}"))
+    def denied(path, *args, **kw):        # what a read-only parent directory does
+        if ".stage-" in str(path):
+            raise PermissionError(13, "Permission denied", str(path))
+        return real(path, *args, **kw)
 
-    monkeypatch.setattr(tempfile, "mkstemp", denied)
+    monkeypatch.setattr(os, "mkdir", denied)
     line = _one_line(capsys, "design", "pitch", "--root", root)
-    assert line == (f"mgrs-design design: error: {root / 'designs'}: <file>: expected a "
-                    "writable directory, found <Permission denied>")
+    assert line == (f"mgrs-design design: error: {root / 'designs'}: <output set>: expected a "
+                    "writable directory with room for the new files, found <Permission "
+                    "denied>; the previous files are intact")
     assert _digests(root / "designs") == before
 
 
@@ -180,16 +184,24 @@ def test_brief_file_set_is_replaced_all_or_nothing(tmp_path):
 
 
 def test_brief_design_json_and_header_are_written_together(capsys, root, monkeypatch):
+    import errno
+    import os
+
     before = _digests(root / "designs")
-    real = tempfile.mkstemp
+    real = os.write
+    calls = {"n": 0}
 
-    def header_fails(*args, dir=None, prefix="", suffix="", **kw):   # e.g. the disk fills up
-        if prefix.endswith(".h."):
-            raise OSError(28, "No space left on device", str(Path(dir) / f"{prefix}x{suffix}"))
-        return real(*args, dir=dir, prefix=prefix, suffix=suffix, **kw)
+    def disk_fills(fd, data):              # the disk fills up after the first staged file
+        calls["n"] += 1
+        if calls["n"] > 1:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(fd, data)
 
-    monkeypatch.setattr(tempfile, "mkstemp", header_fails)
+    monkeypatch.setattr(os, "write", disk_fills)
     line = _one_line(capsys, "design", "pitch", "--root", root)
-    assert "No space left on device" in line
+    assert "No space left on device" in line and "previous files are intact" in line
     assert _digests(root / "designs") == before           # pitch.json not replaced alone
     assert not list((root / "designs").glob(".*.tmp"))
+    assert sorted(p.name for p in root.iterdir()) == ["designs", "weights"]   # no stage left
+
+

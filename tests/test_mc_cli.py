@@ -32,7 +32,7 @@ def test_mc_jobs_1_and_2_give_byte_identical_files(tmp_path, capsys):
     capsys.readouterr()
     assert rc1 == rc2
     f1, f2 = _files(out1), _files(out2)
-    assert set(f1) == {"samples.csv", "summary.json", "figures/mc_histogram.png",
+    assert set(f1) == {"samples.csv", "summary.json", "SHA256SUMS", "figures/mc_histogram.png",
                        "figures/mc_scatter.png"}
     assert f1 == f2
     s = json.loads(f1["summary.json"])

@@ -87,7 +87,17 @@ def fixture_designs(tmp_path_factory, mission):
     for loop, spec in specs.items():
         write_design(out / f"{loop}.json", _document(loop, *spec, prov), mission=mission)
         write_header(out / f"{loop}.h", read_design(out / f"{loop}.json", mission=mission))
+    _seal(out)
     return out
+
+
+def _seal(folder: Path) -> None:
+    """Write the set's manifest for the files as they are (a fixture or a deliberate tamper
+    that also rewrites the manifest, to reach the checks behind the content digest)."""
+    from mgrs_design.artifact.outputset import MANIFEST_NAME, manifest_text
+    files = {p.name: p.read_bytes() for p in sorted(folder.iterdir())
+             if p.is_file() and p.suffix in (".json", ".h")}
+    (folder / MANIFEST_NAME).write_text(manifest_text(files))
 
 
 def _run(capsys, designs, out, *extra):
@@ -225,6 +235,12 @@ def _corrupt(src: Path, dst: Path, loop: str, edit) -> Path:
     doc = json.loads(p.read_text())
     edit(doc)
     p.write_text(json.dumps(doc))
+    try:          # a consistent tamper: the header regenerated from the edited JSON
+        from mgrs_design.artifact import read_design
+        write_header(p.with_suffix(".h"), read_design(p))
+    except ValueError:
+        pass      # the edit made the JSON unreadable: the reader's message is what is tested
+    _seal(dst)
     return dst
 
 
@@ -270,9 +286,10 @@ def test_issue8_header_hash_mismatch_exit_2(fixture_designs, tmp_path, capsys):
     text = h.read_text()
     digest = json.loads((bad / "roll_yaw.json").read_text())["provenance"]["inputs_sha256"]
     h.write_text(text.replace(digest, "f" * 64))
+    _seal(bad)
     code, cap = _run(capsys, bad, tmp_path / "out", "--controller", "c")
     assert code == 2 and len(cap.err.strip().splitlines()) == 1
-    assert "roll_yaw.h" in cap.err and "INPUTS_SHA256" in cap.err
+    assert "roll_yaw.h" in cap.err and "expected the header generated from" in cap.err
 
 
 @pytest.mark.parametrize("loop, why", [("drag_free", "housing gap"), ("pitch", "attitude left")])

@@ -34,7 +34,7 @@ from ..errors import ArtifactError
 
 __all__ = [
     "SCHEMA_NAME", "CONVENTION", "LOOPS", "Realization", "Design", "JsonController",
-    "write_design", "read_design", "validate_document", "canonical_json", "atomic_write_text",
+    "write_design", "read_design", "design_from_bytes", "validate_document", "canonical_json", "atomic_write_text",
     "atomic_write_texts",
     "inputs_sha256", "stale_inputs", "loop_dt", "schema",
 ]
@@ -228,6 +228,26 @@ def _short(value: Any, limit: int = 60) -> str:
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
+def _schema_message(err) -> str:
+    """The schema error's reason with the offending value shortened, never the reason cut.
+
+    jsonschema messages quote the whole instance first (``{...} is not valid under ...``,
+    ``Additional properties are not allowed ('x', 'y' were unexpected)``); a long instance is
+    replaced by its abbreviated repr so the reason after it stays readable.
+    """
+    msg = err.message
+    if len(msg) <= 160:
+        return msg
+    inst = repr(err.instance)
+    if inst in msg and len(inst) > 60:
+        msg = msg.replace(inst, _short(err.instance))
+    if len(msg) > 240 and err.validator == "additionalProperties":
+        extra = sorted(set(err.instance) - set(err.schema.get("properties", {})))
+        msg = (f"additional properties are not allowed ({len(extra)} unexpected: "
+               f"{_short(extra, 120)})")
+    return msg
+
+
 def _nonfinite(v: Any, where: str) -> str | None:
     """Key of the first NaN or infinity in ``v``, or None."""
     if isinstance(v, float):
@@ -325,7 +345,7 @@ def validate_document(doc: Mapping, source: str = "<document>", *, mission: Any 
         import jsonschema
 
         err = jsonschema.exceptions.best_match(errors)
-        msg = err.message if len(err.message) <= 160 else err.message[:157] + "..."
+        msg = _schema_message(err)
         raise ArtifactError(f"{src}: {_path_str(err.absolute_path)}: {msg} (schema.json)")
 
     gp = doc["generalized_plant"]
@@ -406,7 +426,8 @@ def _relative(path: str | Path, root: Path) -> str:
         raise ArtifactError(f"{path}: expected a file under {root}, found one outside it") from None
 
 
-def inputs_sha256(paths: Iterable[str | Path], root: str | Path) -> tuple[str, dict[str, str]]:
+def inputs_sha256(paths: Iterable[str | Path], root: str | Path, *,
+                  parsed: Mapping[str, str] | None = None) -> tuple[str, dict[str, str]]:
     """Digest of the input files of a design, for ``provenance``.
 
     Parameters
@@ -424,12 +445,26 @@ def inputs_sha256(paths: Iterable[str | Path], root: str | Path) -> tuple[str, d
         reproduces it.
     per_file : dict
         ``{relative path: file sha256}``, sorted by path (``provenance.input_files``).
+
+    Other Parameters
+    ----------------
+    parsed : mapping, optional
+        ``{resolved path: sha256}`` of the bytes the loaders actually parsed
+        (:func:`mgrs_design.config.recording_reads`). When given, these are used and the files
+        are not read again, so the digest describes exactly what the design was made from.
     """
     root = Path(root)
     per_file: dict[str, str] = {}
     for p in paths:
         rel = _relative(p, root)
         full = root / rel
+        if parsed is not None:
+            sha = parsed.get(str(full.resolve()))
+            if sha is None:
+                raise ArtifactError(f"{full}: expected an input file read by the loaders, "
+                                    "found one that was not parsed")
+            per_file[rel] = sha
+            continue
         if not full.is_file():
             raise ArtifactError(f"{full}: expected an existing input file, found none")
         per_file[rel] = _file_sha256(full)
@@ -644,29 +679,47 @@ def read_design(path: str | Path, *, mission: Any = None) -> Design:
         NaN, wrong shape, dt disagreeing with the mission file, ...).
     """
     path = Path(path)
-    if mission is not None and not hasattr(mission, "sampling"):
-        from ..mission import load_mission
-
-        mission = load_mission(mission)
     try:
-        text = path.read_text(encoding="utf-8")
+        data = path.read_bytes()
     except FileNotFoundError:
         raise ArtifactError(f"{path}: expected a design file, found none; run make designs") \
             from None
     except IsADirectoryError:
         raise ArtifactError(f"{path}: <file>: expected a design file, found a directory") \
             from None
+    except OSError as exc:
+        raise ArtifactError(f"{path}: <file>: expected a readable design file, found "
+                            f"<{exc.strerror or exc}>") from None
+    return design_from_bytes(data, path, mission=mission)
+
+
+def design_from_bytes(data: bytes, path: str | Path = "<document>", *,
+                      mission: Any = None) -> Design:
+    """Parse and validate the bytes of a design file (read once by the caller, e.g. verified
+    against an output-set manifest); same checks and messages as :func:`read_design`."""
+    path = Path(path)
+    if mission is not None and not hasattr(mission, "sampling"):
+        from ..mission import load_mission
+
+        mission = load_mission(mission)
+    try:
+        text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ArtifactError(f"{path}: <file>: expected UTF-8 JSON, found undecodable bytes at "
                             f"byte {exc.start}") from None
-    except OSError as exc:
-        raise ArtifactError(f"{path}: cannot read: {exc.strerror or exc}") from None
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ArtifactError(f"{path}: invalid JSON at line {exc.lineno} column {exc.colno}: "
                             f"{exc.msg}") from None
-    validate_document(doc, str(path), mission=mission)
+    except RecursionError:
+        raise ArtifactError(f"{path}: <document>: expected a design document, found JSON "
+                            "nested too deeply to parse") from None
+    try:
+        validate_document(doc, str(path), mission=mission)
+    except RecursionError:
+        raise ArtifactError(f"{path}: <document>: expected a design document, found values "
+                            "nested too deeply to check") from None
     return Design.from_document(doc, path)
 
 

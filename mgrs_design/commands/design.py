@@ -5,7 +5,10 @@ writes ``designs/<loop>.json`` (schema ``mgrs-design/controller/v1``) and ``desi
 All or nothing: every input file is checked and every design made and validated before the first
 file is written, so a malformed weight file stops the command (one line naming file, table and
 key; exit 2) and leaves the existing designs untouched. A design that fails its certification
-(unstable, or the recomputed norm disagrees with the engine) is also not written (exit 1).
+(unstable, or the recomputed norm disagrees with the engine) is also not written (exit 1), and
+neither is a set that fails ``check``'s gate (||N||inf >= 1, an unstable discrete loop, ...):
+exit 1, the previous set kept, unless ``--force`` asks for it to be written anyway. The set is
+committed atomically (:func:`mgrs_design.artifact.outputset.commit_set`).
 """
 
 from __future__ import annotations
@@ -33,6 +36,9 @@ def register(subparsers) -> None:
                    "(default: the current directory)")
     p.add_argument("--dry-run", action="store_true",
                    help="synthesize and validate, write nothing")
+    p.add_argument("--force", action="store_true",
+                   help="write the designs even when they fail check's gate (||N||inf >= 1, "
+                        "unstable discrete loop); check will then fail")
     p.set_defaults(func=run)
 
 
@@ -52,8 +58,29 @@ def format_summary(doc: dict) -> str:
     return ", ".join(parts)
 
 
+def _gate(made, root) -> list[str]:
+    """``check``'s gate on the documents about to be written (same function as ``check``)."""
+    import json
+    from pathlib import Path
+
+    from ..artifact.io import Design
+    from ..design import DESIGNS_DIR, design_set_files
+    from .check import design_failures
+
+    files = design_set_files([doc for _, doc, _ in made])
+    fails = []
+    for result, doc, _ in made:
+        jpath = Path(root) / DESIGNS_DIR / f"{doc['loop']}.json"
+        design = Design.from_document(json.loads(files[jpath.name]), jpath)
+        more, _ = design_failures(design, root=None, mission=result.inputs.mission,
+                                  header=files[jpath.with_suffix(".h").name].encode("utf-8"),
+                                  h_path=jpath.with_suffix(".h"))
+        fails += more
+    return fails
+
+
 def run(args) -> int:
-    from ..design import design_loops
+    from ..design import design_loops, write_design_set
 
     loops = LOOP_CHOICES[args.loop]
     progress = None
@@ -63,15 +90,27 @@ def run(args) -> int:
         def progress(items):
             return tqdm(items, desc="design", unit="loop", file=sys.stderr)
     try:
-        made = design_loops(loops, args.root, write=not args.dry_run, progress=progress)
+        made = design_loops(loops, args.root, write=False, progress=progress)
     except AssumptionError as exc:  # the weights violate an H-infinity assumption
         print(f"mgrs-design design: error: {exc}; nothing was written", file=sys.stderr)
         return 2
     except (CertificationError, ConvergenceError) as exc:
         print(f"mgrs-design design: failed: {exc}; nothing was written", file=sys.stderr)
         return 1
-    for _, doc, paths in made:
+    fails = _gate(made, args.root)
+    for _, doc, _ in made:
         print(format_summary(doc))
-        if paths:
-            print(f"  wrote {paths[0]} and {paths[1]}")
-    return 0
+    if fails:
+        for line in fails:
+            print(f"mgrs-design design: FAIL: {line}", file=sys.stderr)
+        if not getattr(args, "force", False):
+            if not args.dry_run:
+                print("mgrs-design design: failed check's gate; nothing was written (the "
+                      "previous designs are kept; --force writes them anyway)", file=sys.stderr)
+            return 1
+    if args.dry_run:
+        return 1 if fails else 0
+    paths = write_design_set([doc for _, doc, _ in made], args.root)
+    for jpath, hpath in paths:
+        print(f"  wrote {jpath} and {hpath}")
+    return 1 if fails else 0

@@ -84,7 +84,9 @@ def run(args) -> int:
         raise InputError("argument", "--scheduler", "a Dask scheduler address with "
                          "--executor dask", None)
 
-    from ..artifact.io import atomic_write_texts, canonical_json, read_design
+    from ..artifact.designset import load_design_set
+    from ..artifact.io import canonical_json
+    from ..artifact.outputset import commit_set
     from ..mission import load_mission
     from ..robust.executors import run_chunks, single_thread_blas
     from ..robust.montecarlo import (box_from_mission, draw_samples, family_from_design,
@@ -100,7 +102,8 @@ def run(args) -> int:
                                                                 "thrusters.toml")))
     weights = load_weights(root / "weights" / "drag_free.toml", mission, row_norms,
                            loop="drag_free")
-    design = read_design(root / "designs" / "drag_free.json", mission=mission)
+    # the same verification as simulate: manifest, content digests, staleness, sampling, header
+    design = load_design_set(root / "designs", mission, root, loops=("drag_free",))["drag_free"]
     family = family_from_design(design, mission, weights)
     samples = draw_samples(box, samples_n, seed)
     results = run_chunks(family, samples, executor=args.executor, jobs=jobs,
@@ -121,8 +124,8 @@ def run(args) -> int:
 
                 summary["lmi"] = certify_fraction(family, box).as_dict()
     out = Path(args.out) if args.out else root / DEFAULT_OUT
-    atomic_write_texts([(out / "samples.csv", results_csv(samples, results)),   # both or none
-                        (out / "summary.json", canonical_json(summary))])
+    commit_set(out, {"samples.csv": results_csv(samples, results),   # one set: both or none
+                     "summary.json": canonical_json(summary)})
     if not args.no_figures:
         from ..robust.plots import histogram_figure, scatter_figure
 

@@ -1,10 +1,11 @@
 """The simulator's file layer: read the artifacts, run, write the summary and figures.
 
-Everything the simulation knows about the controllers comes from ``designs/<loop>.json`` (read
-and validated by :func:`mgrs_design.artifact.read_design`) or, with ``kind="c"``, from the
-compiled ``designs/<loop>.h`` checked against its JSON (:func:`verify_header`: sizes, sample
-time, inputs hash, coefficients). A corrupt, stale or mismatched artifact raises
-:class:`~mgrs_design.errors.ArtifactError` with one line.
+Everything the simulation knows about the controllers comes from ``designs/<loop>.json`` or,
+with ``kind="c"``, from the compiled ``designs/<loop>.h``, both read through the verification
+``check`` and ``mc`` use, :func:`~mgrs_design.artifact.designset.load_design_set` (manifest
+digests, staleness, sampling, header bytes). A corrupt, stale or mismatched artifact raises
+:class:`~mgrs_design.errors.ArtifactError` with one line. The outputs of a run (summary, timing,
+figures) are one output set (:func:`~mgrs_design.artifact.outputset.commit_set`).
 """
 
 from __future__ import annotations
@@ -17,8 +18,9 @@ from typing import Callable
 
 import numpy as np
 
-from ..artifact import (CController, atomic_write_texts, build_shared_library, read_design,
-                        stale_inputs, verify_header)
+from ..artifact import CController, build_shared_library
+from ..artifact.designset import load_design_set
+from ..artifact.outputset import commit_set, scratch_dir
 from ..errors import ArtifactError, InputError
 from .runner import LoopController, SimOptions, simulate, summarize
 
@@ -56,28 +58,21 @@ def load_controllers(designs_dir: str | Path, mission, *, kind: str = "json",
         raise ValueError(f"load_controllers: expected kind 'json' or 'c', found {kind!r}")
     designs_dir = Path(designs_dir)
     out = {}
+    # one verification for every consumer (mc too): manifest and content digests, staleness,
+    # the mission's sampling, and each header equal to the one generated from its JSON
+    designs = load_design_set(designs_dir, mission, root)
     for loop, (ny, nu) in LOOP_SIZES.items():
         path = designs_dir / f"{loop}.json"
-        d = read_design(path, mission=mission)
-        if d.loop != loop:
-            raise ArtifactError(f"{path}: loop: expected {loop!r}, found {d.loop!r}")
+        d = designs[loop]
         K = d.K_discrete
         if (K.ninputs, K.noutputs) != (ny, nu):
             raise ArtifactError(f"{path}: controller.discrete: expected {ny} inputs and {nu} "
                                 f"outputs for {loop}, found {K.ninputs} and {K.noutputs}")
-        stale = stale_inputs(d, root)
-        if stale:
-            raise ArtifactError(f"{path}: provenance.input_files: expected the recorded sha256 "
-                                f"of {stale[0]}, found a changed or missing file (stale "
-                                f"design); run make designs")
         if kind == "json":
             out[loop] = LoopController(d.dt, ny, nu, matrices=tuple(
                 m.copy() for m in K.abcd()), name=loop)
         else:
             h = designs_dir / f"{loop}.h"
-            problems = verify_header(h, d)
-            if problems:
-                raise ArtifactError(problems[0])
             bdir = Path(build_dir) if build_dir is not None else designs_dir / "build"
             try:
                 lib = build_shared_library(h, bdir)
@@ -173,12 +168,19 @@ def run_from_artifacts(mission, *, designs_dir: str | Path = "designs", kind: st
     summary["allocation_smoothing"] = smoothing
     timing["wall_time_s"] = wall
     timing["real_time_factor"] = opt.hours * 3600.0 / wall if wall > 0 else None
-    out.mkdir(parents=True, exist_ok=True)
-    atomic_write_texts([(out / "summary.json", _dump(summary)),
-                        (out / "timing.json", _dump(timing))])
-    if figures and not result.diverged:
+    files: dict[str, str | bytes] = {"summary.json": _dump(summary),
+                                     "timing.json": _dump(timing)}
+    if figures and not result.diverged:     # figures belong to the set: rendered aside first
+        import shutil
+
         from .plots import write_figures
-        write_figures(result, mission, out)
+        scratch = scratch_dir(out)
+        try:
+            for p in write_figures(result, mission, scratch):
+                files[p.name] = p.read_bytes()
+        finally:
+            shutil.rmtree(scratch, ignore_errors=True)
+    commit_set(out, files)       # summary, timing and figures of one run, switched atomically
     return summary, timing, result
 
 

@@ -1,0 +1,132 @@
+"""The design set ``designs/``: every declared loop's JSON and C header, verified as one unit.
+
+One function, :func:`load_design_set`, is what ``check``, ``mc`` and ``simulate`` read designs
+through: the manifest (:mod:`.outputset`) must list every declared loop's ``<loop>.json`` and
+``<loop>.h`` with the sha256 of the bytes on disk, each JSON is parsed from exactly the bytes
+that were verified, each header must equal the header regenerated from its JSON byte for byte,
+and the design must be current: its input files unchanged (:func:`stale_inputs`) and its sample
+time and delay those of the mission file (a ``[sampling]`` change is a stale design, not a
+corrupt one).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable
+
+from ..errors import ArtifactError
+from .c_header import header_text
+from .io import LOOPS, Design, design_from_bytes, loop_dt, stale_inputs
+from .outputset import read_set
+
+__all__ = ["DesignFiles", "set_members", "sampling_mismatch", "header_mismatch",
+           "read_design_files", "load_design_set"]
+
+
+def set_members(loops: Iterable[str] = LOOPS) -> list[str]:
+    """File names of the design set: ``<loop>.json`` and ``<loop>.h`` per loop."""
+    return [f"{loop}{ext}" for loop in loops for ext in (".json", ".h")]
+
+
+@dataclass(frozen=True)
+class DesignFiles:
+    """A design parsed from verified bytes, with the header bytes that accompany it."""
+
+    design: Design
+    json_bytes: bytes
+    header_bytes: bytes
+
+
+def sampling_mismatch(design: Design, mission: Any, *, dt_rtol: float | None = None
+                      ) -> str | None:
+    """Why ``design`` does not match the mission's ``[sampling]`` table (None: it does).
+
+    ``dt_rtol`` defaults to 16 eps, as in :func:`~.io.validate_document`.
+    """
+    import numpy as np
+
+    rtol = 16 * np.finfo(float).eps if dt_rtol is None else float(dt_rtol)
+    want = loop_dt(mission, design.loop)
+    rate = "drag_free_hz" if design.loop == "drag_free" else "attitude_hz"
+    if abs(design.dt - want) > rtol * want:
+        return (f"{design.path}: stale: controller.discrete.dt is {design.dt!r} s but 1 / "
+                f"[sampling] {rate} of {mission.source} is {want!r} s; run make designs")
+    if design.delay_samples != mission.sampling.delay_samples:
+        return (f"{design.path}: stale: controller.discrete.delay_samples is "
+                f"{design.delay_samples} but [sampling] delay_samples of {mission.source} is "
+                f"{mission.sampling.delay_samples}; run make designs")
+    return None
+
+
+def header_mismatch(design: Design, header: bytes, h_path: str | Path) -> str | None:
+    """Why ``header`` is not the header generated from ``design`` (None: byte-identical)."""
+    want = header_text(design).encode("utf-8")
+    if header == want:
+        return None
+    la, lb = header.splitlines(), want.splitlines()
+    line = next((i for i, (a, b) in enumerate(zip(la, lb)) if a != b), min(len(la), len(lb)))
+    return (f"{h_path}: expected the header generated from {design.path}, found different "
+            f"bytes from line {line + 1} on; run make designs")
+
+
+def read_design_files(designs_dir: str | Path, loops: Iterable[str] = LOOPS
+                      ) -> dict[str, DesignFiles]:
+    """Verify the manifest and parse each loop's JSON (no staleness or header check yet).
+
+    Raises
+    ------
+    ArtifactError
+        No manifest, a member missing or changed since the set was written, a corrupt JSON.
+    """
+    designs_dir = Path(designs_dir)
+    loops = list(loops)
+    raw = read_set(designs_dir, set_members(loops))
+    out = {}
+    for loop in loops:
+        jpath = designs_dir / f"{loop}.json"
+        d = design_from_bytes(raw[f"{loop}.json"], jpath)
+        if d.loop != loop:
+            raise ArtifactError(f"{jpath}: loop: expected {loop!r}, found {d.loop!r}")
+        out[loop] = DesignFiles(d, raw[f"{loop}.json"], raw[f"{loop}.h"])
+    return out
+
+
+def load_design_set(designs_dir: str | Path, mission: Any, root: str | Path,
+                    loops: Iterable[str] = LOOPS) -> dict[str, Design]:
+    """The verified, current designs of ``loops``; what ``mc`` and ``simulate`` run on.
+
+    Parameters
+    ----------
+    designs_dir : path-like
+        The design set (``designs/``).
+    mission : Mission
+        The sample times and delay must match its ``[sampling]`` table.
+    root : path-like
+        Repository root the recorded input files are relative to.
+    loops : iterable of str
+        Loops required (default every declared loop).
+
+    Raises
+    ------
+    ArtifactError
+        One line: manifest missing or not matching, corrupt JSON, stale inputs, a sampling
+        change, or a header that is not the one generated from its JSON.
+    """
+    files = read_design_files(designs_dir, loops)
+    out = {}
+    for loop, f in files.items():
+        d = f.design
+        stale = stale_inputs(d, root)
+        if stale:
+            raise ArtifactError(f"{d.path}: provenance.input_files: expected the recorded "
+                                f"sha256 of {stale[0]}, found a changed or missing file (stale "
+                                "design); run make designs")
+        why = sampling_mismatch(d, mission)
+        if why:
+            raise ArtifactError(why)
+        why = header_mismatch(d, f.header_bytes, Path(designs_dir) / f"{loop}.h")
+        if why:
+            raise ArtifactError(why)
+        out[loop] = d
+    return out
