@@ -355,3 +355,27 @@ def test_simulate_interrupted_at_every_stage_is_old_or_new(driver, tmp_path, sig
     subprocess.run([sys.executable, *base, "--seed", "2"], env=quick, capture_output=True,
                    cwd=REPO)
     assert _leftovers(tmp_path) == []
+
+
+def test_design_all_on_a_full_disk_is_one_line_and_keeps_the_set(tmp_path, capsys, monkeypatch):
+    from mgrs_design.cli import main
+
+    root = _repo_copy(tmp_path)
+    old = _set_state(root / "designs")
+    real = os.write
+    n = {"calls": 0}
+
+    def disk_fills(fd, data):            # room for two files, then the disk is full
+        n["calls"] += 1
+        if n["calls"] > 2:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(fd, data)
+    monkeypatch.setattr(os, "write", disk_fills)
+    rc = main(["design", "all", "--root", str(root)])
+    monkeypatch.setattr(os, "write", real)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1, err
+    assert err[0] == (f"mgrs-design design: error: {root / 'designs'}: <output set>: expected a "
+                      "writable directory with room for the new files, found <No space left on "
+                      "device>; the previous files are intact")
+    assert _set_state(root / "designs") == old and _leftovers(root) == []
