@@ -1,4 +1,4 @@
-"""Benchmark of the Monte Carlo engine against the naive loop, in one run (issue 6).
+"""Benchmark of the Monte Carlo engine against the naive loop, in one run.
 
 The naive loop (rebuild P with python-control, close it with ``StateSpace.lft``, poles,
 ``control.linfnorm``) runs on a subset and is extrapolated linearly to the full count (said so
@@ -26,16 +26,17 @@ def main(argv=None) -> int:
 
     from mgrs_design.artifact.io import read_design
     from mgrs_design.design import load_inputs
+    from mgrs_design import robust as rb
     from mgrs_design.robust import montecarlo as mc
     from mgrs_design.robust.executors import run_chunks
 
     inp = load_inputs("drag_free")
     design = read_design("designs/drag_free.json")
-    box = mc.box_from_mission(inp.mission)
-    samples = mc.draw_samples(box, args.samples, args.seed)
+    box = rb.box_from_mission(inp.mission)
+    samples = rb.draw_samples(box, args.samples, args.seed)
 
     t0 = time.perf_counter()
-    fam = mc.family_from_design(design, inp.mission, inp.weights)
+    fam = rb.family_from_design(design, inp.mission, inp.weights)
     t_setup = time.perf_counter() - t0
     t0 = time.perf_counter()
     res = run_chunks(fam, samples, jobs=args.jobs, progress=False)
@@ -43,7 +44,7 @@ def main(argv=None) -> int:
 
     sub = samples[: args.naive]
     t0 = time.perf_counter()
-    stable, ref = mc.reference_evaluate(inp.mission, inp.weights, design.K.abcd(), sub)
+    stable, ref = rb.reference_evaluate(inp.mission, inp.weights, design.K.abcd(), sub)
     t_naive = (time.perf_counter() - t0) / len(sub)
     err = float(np.max(np.abs(res.hinf[: len(sub)] - ref) / ref))
 

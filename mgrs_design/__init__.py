@@ -1,6 +1,6 @@
 """mgrs-design: drag-free and attitude H-infinity control synthesis for MGRS.
 
-The public API on one page, in the order data flows. Names are resolved lazily (PEP 562): importing
+The public API on one page, in the order data flows. Names are resolved lazily (PEP 562, :mod:`mgrs_design._lazy`): importing
 one layer (the simulator, which must never load the synthesis code) does not import the others.
 
 Mission and inputs          ``load_mission``, ``Mission``
@@ -15,12 +15,14 @@ Weights (Sec. 6.2, 6.3)     ``load_weights``, ``Weight``, ``LoopWeights``
 Generalized plants          ``generalized_plant``, ``drag_free_generalized_plant``,
 (eq. 22, 28)                ``pitch_generalized_plant``, ``roll_yaw_generalized_plant``,
                             ``generalized_plant_discrete``
-H-infinity engine           ``hinfsyn``, ``HinfResult``, ``hinfnorm``, ``is_stable``, ``lft``
-Loop analysis               ``loop_metrics``, ``sensitivities``, ``sigma``, ``s_bandwidth_hz``,
+Linear-systems core         ``lft``, ``is_stable``, ``sigma``, ``frequency_grid``,
+                            ``PartitionedPlant``
+H-infinity engine           ``hinfsyn``, ``HinfResult``, ``hinfnorm``
+Loop analysis               ``loop_metrics``, ``sensitivities``, ``s_bandwidth_hz``,
                             ``t_bandwidth_hz``, ``disturbance_lower_bound_hz``, ``rate_transfer``
 Designs                     ``load_inputs``, ``design_loops``, ``DesignResult``
-Discretization (Sec. 7)     ``tustin``, ``zoh``, ``add_output_delay``, ``balanced_realization``,
-                            ``verify_discrete_loop``
+Discretization (Sec. 7)     ``tustin``, ``zoh``, ``add_output_delay``, ``balanced_realization``
+Certification               ``verify_discrete_loop``
 Artifacts and C export      ``read_design``, ``write_design``, ``Design``, ``inputs_sha256``,
                             ``stale_inputs``, ``write_header``, ``verify_header``,
                             ``build_shared_library``, ``CController``
@@ -33,15 +35,33 @@ Errors                      ``MgrsError``, ``InputError``, ``AssumptionError``,
                             ``ConvergenceError``, ``CertificationError``, ``ArtifactError``
 
 Conventions: SI units; lower LFT with u = K y and N = F_l(P, K) (the paper's K_df is -K).
+
+Examples
+--------
+Close ``u = K y`` around a generalized plant with one exogenous input, one performance output,
+one control and one measurement (``x' = -x + w + u``, ``z = y = x``), with ``K = -2``:
+
+>>> import mgrs_design as mg
+>>> P = mg.PartitionedPlant.from_arrays(([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]],
+...                                      [[0.0, 0.0], [0.0, 0.0]]), n_control=1, n_measurement=1)
+>>> A, B, C, D = mg.lft(P, [[-2.0]])          # a static gain K = -2
+>>> float(A[0, 0]), mg.is_stable(A)
+(-3.0, True)
+
+The closed loop ``1 / (s + 3)`` has the H-infinity norm 1/3, at zero frequency:
+
+>>> gamma, w_peak = mg.hinfnorm(__import__("control").ss(A, B, C, D))
+>>> round(gamma, 12), w_peak
+(0.333333333333, 0.0)
 """
 
 from __future__ import annotations
 
-import importlib
+from ._lazy import lazy_exports
 
 __version__ = "0.1.0"
 
-_API = {
+__getattr__, __dir__, _NAMES = lazy_exports(__name__, {
     "errors": ["MgrsError", "InputError", "AssumptionError", "ConvergenceError",
                "CertificationError", "ArtifactError"],
     "mission": ["Mission", "load_mission"],
@@ -54,33 +74,20 @@ _API = {
     "shaping": ["load_weights", "Weight", "LoopWeights"],
     "interconnect": ["generalized_plant", "drag_free_generalized_plant",
                      "pitch_generalized_plant", "roll_yaw_generalized_plant",
-                     "generalized_plant_discrete"],
-    "hinf": ["hinfsyn", "HinfResult", "hinfnorm", "is_stable", "lft"],
-    "analysis": ["loop_metrics", "sensitivities", "sigma", "s_bandwidth_hz", "t_bandwidth_hz",
+                     "generalized_plant_discrete", "partitioned_plant"],
+    "linsys": ["lft", "is_stable", "sigma", "frequency_grid", "PartitionedPlant"],
+    "hinf": ["hinfsyn", "HinfResult", "hinfnorm"],
+    "analysis": ["loop_metrics", "sensitivities", "s_bandwidth_hz", "t_bandwidth_hz",
                  "disturbance_lower_bound_hz", "rate_transfer"],
     "design": ["load_inputs", "design_loops", "DesignResult"],
-    "discretize": ["tustin", "zoh", "add_output_delay", "balanced_realization",
-                   "verify_discrete_loop"],
+    "discretize": ["tustin", "zoh", "add_output_delay"],
+    "realization": ["balanced_realization"],
+    "certify": ["verify_discrete_loop"],
     "artifact": ["read_design", "write_design", "Design", "inputs_sha256", "stale_inputs",
                  "write_header", "verify_header", "build_shared_library", "CController"],
     "robust": ["box_from_mission", "draw_samples", "family_from_design", "evaluate",
                "worst_case_search", "quadratic_stability", "certify_fraction"],
     "sim": ["simulate", "SimOptions", "SimResult", "run_from_artifacts", "welch_asd"],
-}
-_WHERE = {name: module for module, names in _API.items() for name in names}
+}, globals())
 
-__all__ = ["__version__", *_WHERE]
-
-
-def __getattr__(name: str):
-    try:
-        module = _WHERE[name]
-    except KeyError:
-        raise AttributeError(f"module 'mgrs_design' has no attribute {name!r}") from None
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(__all__)
+__all__ = ["__version__", *_NAMES]

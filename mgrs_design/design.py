@@ -29,8 +29,10 @@ from typing import Any, Callable, Iterable, Sequence
 import numpy as np
 
 from .errors import CertificationError
+from .linsys import as_arrays, balance_states, finite_or_none, scale_states
 from .interconnect import (LOOPS, diagonal_weight, effective_plant, generalized_plant,
-                           loop_blocks, partition, rate_generalized_plant, signal_names)
+                           loop_blocks, partition, partitioned_plant, rate_generalized_plant,
+                           signal_names)
 from .mission import Mission, load_mission
 from .shaping import LoopWeights, load_weights
 
@@ -145,28 +147,17 @@ def band_inverse_weight_max(weight, band_hz: Sequence[float], *,
 def scaled_realization(sys):
     """``sys`` after an exact diagonal state scaling (powers of 2) that balances its matrices.
 
-    ``scipy.linalg.matrix_balance`` of ``[[A, B], [C, 0]]`` (padded square): a similarity
+    :func:`mgrs_design.linsys.balance_states` of ``[[A, B], [C, 0]]`` (padded square): a similarity
     transformation with power-of-two factors, so the transfer function is unchanged bit for bit
     in exact arithmetic and the rounding of later steps (Tustin, balanced realization, C
     coefficients) is not driven by the SI units' spread of scales.
     """
     import control as ct
-    import scipy.linalg as sla
 
-    A, B, C, D = (np.asarray(getattr(sys, k), dtype=float) for k in "ABCD")
-    n, m, p = A.shape[0], B.shape[1], C.shape[0]
-    if n == 0:
+    A, B, C, D = as_arrays(sys, name="K")
+    if A.shape[0] == 0:
         return sys
-    k = max(m, p)
-    M = np.zeros((n + k, n + k))
-    M[:n, :n], M[:n, n:n + m], M[n:n + p, :n] = A, B, C
-    _, (scale, _) = sla.matrix_balance(M, permute=False, separate=True)
-    s = scale[:n]
-    return ct.ss(A * s[None, :] / s[:, None], B / s[:, None], C * s[None, :], D)
-
-
-def _opt(x) -> float | None:
-    return None if x is None or not math.isfinite(float(x)) else float(x)
+    return ct.ss(*scale_states(balance_states(A, B, C, coupling="blocks"), A, B, C), D)
 
 
 def synthesize(inputs: DesignInputs, *, hinfsyn: Callable | None = None,
@@ -205,12 +196,13 @@ def synthesize(inputs: DesignInputs, *, hinfsyn: Callable | None = None,
         hinfsyn = hinfsyn or hinf.hinfsyn
         hinfnorm = hinfnorm or hinf.hinfnorm
     loop, mission, weights = inputs.loop, inputs.mission, inputs.weights
-    P = generalized_plant(loop, mission, weights, delay=True)
+    Pp = partitioned_plant(loop, mission, weights, delay=True)
+    P = Pp.to_statespace()
     P_nodelay = generalized_plant(loop, mission, weights, delay=False)
-    part = partition(loop)
-    res = hinfsyn(P, part["n_measurement"], part["n_control"], **hinf_options)
+    res = hinfsyn(Pp, **hinf_options)
     K = scaled_realization(res.K)
-    CL = P.lft(K, part["n_control"], part["n_measurement"])  # our own closure, eq. (22)/(28)
+    # python-control's closure, independent of the engine's, eq. (22)/(28)
+    CL = P.lft(K, Pp.n_control, Pp.n_measurement)
     poles = np.linalg.eigvals(np.asarray(CL.A, dtype=float))
     if not np.all(poles.real < 0):
         raise CertificationError(f"{loop}: closed loop unstable (pole at "
@@ -235,14 +227,14 @@ def synthesize(inputs: DesignInputs, *, hinfsyn: Callable | None = None,
         # Sec. 6.3 N_rate = diag(s) [S_o G W_d, -T_o W_n], closed around the plant's own rate
         # states (exact, no series realization through the undamped open-loop poles)
         P_rate = rate_generalized_plant(loop, mission, weights, delay=True)
-        N_rate = P_rate.lft(K, part["n_control"], part["n_measurement"])
+        N_rate = P_rate.lft(K, Pp.n_control, Pp.n_measurement)
         rate_norm, rate_peak = hinfnorm(N_rate)
         metrics["rate_norm"] = float(rate_norm)
-        metrics["rate_peak_hz"] = _opt(float(rate_peak) / (2.0 * math.pi))
+        metrics["rate_peak_hz"] = finite_or_none(float(rate_peak) / (2.0 * math.pi))
     metrics["gamma_engine"] = g_engine
     bracket = getattr(res, "bracket", None)
     if bracket is not None:
-        metrics["gamma_lower"], metrics["gamma_upper"] = (_opt(bracket[0]), _opt(bracket[1]))
+        metrics["gamma_lower"], metrics["gamma_upper"] = (finite_or_none(bracket[0]), finite_or_none(bracket[1]))
     metrics["max_inverse_wp_in_band"] = band_inverse_weight_max(weights.w_p, band)
     metrics["controller_states"] = int(K.nstates)
     metrics["plant_states"] = int(P.nstates)
@@ -261,11 +253,12 @@ def artifact_document(result: DesignResult, *, version: str | None = None) -> di
     the exported realization) and the delay-free generalized plant (physical part by ZOH,
     weights by Tustin: :func:`~mgrs_design.interconnect.generalized_plant_discrete`), checks
     the discrete loop with
-    :func:`mgrs_design.discretize.verify_discrete_loop` and stores its figures in ``metrics``.
+    :func:`mgrs_design.certify.verify_discrete_loop` and stores its figures in ``metrics``.
     """
     from . import __version__
     from .artifact.io import CONVENTION, SCHEMA_NAME, inputs_sha256, loop_dt
-    from .discretize import controller_discrete, verify_discrete_loop
+    from .certify import verify_discrete_loop
+    from .discretize import controller_discrete
     from .interconnect import DISCRETE_METHOD, generalized_plant_discrete
 
     inp = result.inputs

@@ -22,12 +22,13 @@ from __future__ import annotations
 import control as ct
 import numpy as np
 
+from .linsys import PartitionedPlant
 from .models import drag_free_plant, pade_delay, pitch_plant, roll_yaw_plant, thruster_lag
 from .shaping import LOOP_AXES, LoopWeights, load_weights
 
 __all__ = [
     "drag_free_generalized_plant", "pitch_generalized_plant", "roll_yaw_generalized_plant",
-    "generalized_plant", "partition", "loop_blocks", "effective_plant", "diagonal_weight",
+    "generalized_plant", "partitioned_plant", "partition", "loop_blocks", "effective_plant", "diagonal_weight",
     "rate_generalized_plant", "signal_names", "load_weights", "LOOPS",
     "generalized_plant_discrete", "DISCRETE_METHOD",
 ]
@@ -202,6 +203,28 @@ def generalized_plant(loop: str, mission, weights: LoopWeights, *, omega=None, o
     P = ct.interconnect(syss, inplist=inplist, outlist=outlist, inputs=inplist,
                         outputs=outlist, name=f"P_{loop}", check_unused=False)
     return ct.ss(P)
+
+
+def partitioned_plant(loop: str, mission, weights: LoopWeights, **options) -> PartitionedPlant:
+    """:func:`generalized_plant` with its partition and signal names attached.
+
+    Parameters
+    ----------
+    loop, mission, weights, **options
+        As in :func:`generalized_plant`.
+
+    Returns
+    -------
+    PartitionedPlant
+        Exogenous ``[d, n]``, performance ``z``, control ``u`` and measurement ``y`` names of
+        :func:`signal_names`; the plant's state labels.
+    """
+    P = generalized_plant(loop, mission, weights, **options)
+    names = signal_names(loop)
+    return PartitionedPlant(P.A, P.B, P.C, P.D, len(names["control"]),
+                            len(names["measurement"]), exogenous=names["exogenous"],
+                            performance=names["performance"], control=names["control"],
+                            measurement=names["measurement"], states=tuple(P.state_labels))
 
 
 def drag_free_generalized_plant(mission, weights: LoopWeights, *, omega=None, omega_dot=None,

@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
-
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from helpers import ROOT
 
 
 @pytest.fixture(autouse=True)
@@ -25,3 +22,19 @@ def mission():
 def rng():
     import numpy as np
     return np.random.default_rng(20261213)
+
+
+@pytest.fixture(scope="session")
+def drag_free_design():
+    """``(inputs, design)`` of the committed drag-free design, read once per session."""
+    from mgrs_design.artifact.io import read_design
+    from mgrs_design.design import load_inputs
+    return load_inputs("drag_free", ROOT), read_design(ROOT / "designs" / "drag_free.json")
+
+
+@pytest.fixture(scope="session")
+def drag_free_family(drag_free_design):
+    """The Monte Carlo closed-loop family of the committed drag-free design."""
+    from mgrs_design.robust import family_from_design
+    inputs, design = drag_free_design
+    return family_from_design(design, inputs.mission, inputs.weights)

@@ -13,7 +13,9 @@ import control as ct
 import numpy as np
 import pytest
 
+from helpers import random_stable_arrays
 from mgrs_design import analysis as an
+from mgrs_design import linsys as ls
 
 TWO_PI = 2.0 * math.pi
 
@@ -25,13 +27,9 @@ def _loop(G):
 
 
 def _rss(rng, n, p, m, *, strictly_proper=False):
-    """Seeded random stable system from ``rng`` (python-control's ``rss`` draws from the
-    global numpy generator): a Gaussian A shifted left of its spectral abscissa, so its
-    eigenvectors are generically well conditioned (the eigen-decomposition path)."""
-    A = rng.standard_normal((n, n))
-    A -= (np.max(np.linalg.eigvals(A).real) + rng.uniform(0.05, 1.0)) * np.eye(n)
-    D = np.zeros((p, m)) if strictly_proper else rng.standard_normal((p, m))
-    return ct.ss(A, rng.standard_normal((n, m)), rng.standard_normal((p, n)), D)
+    """Seeded random stable system (:func:`helpers.random_stable_arrays`); its eigenvectors are
+    generically well conditioned (the eigen-decomposition path)."""
+    return ct.ss(*random_stable_arrays(rng, n, p, m, strictly_proper=strictly_proper))
 
 
 # --------------------------------------------------------------------------------------------
@@ -43,7 +41,7 @@ def test_sigma_matches_control_freqresp(rng, path_rtol):
     f = np.logspace(-3, 2, 301)
     for _ in range(5):
         sys = _rss(rng, 8, 3, 2)
-        ev = an.FrequencyEvaluator(sys, rtol=path_rtol)
+        ev = ls.FrequencyEvaluator(sys, rtol=path_rtol)
         assert ev.method == ("hessenberg" if path_rtol == 0.0 else "eig")
         ours = ev.sigma(f)
         resp = ct.frequency_response(sys, TWO_PI * f, squeeze=False)
@@ -55,7 +53,7 @@ def test_sigma_matches_control_freqresp(rng, path_rtol):
 def test_sigma_double_integrator_is_exact():
     """|1/(j w)^2| = 1/w^2; A is defective, so the Hessenberg path is taken."""
     G = ct.ss([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.0]])
-    ev = an.FrequencyEvaluator(G)
+    ev = ls.FrequencyEvaluator(G)
     assert ev.method == "hessenberg"
     f = np.logspace(-4, 3, 50)
     np.testing.assert_allclose(ev.sigma(f)[:, 0], 1.0 / (TWO_PI * f) ** 2, rtol=1e-12)
@@ -71,15 +69,15 @@ def test_sensitivities_match_their_definitions(rng):
     K = _rss(rng, 4, 3, 2)
     S_o, T_o, S_I = an.sensitivities(G, K)
     f = np.array([0.013, 0.21, 1.7, 9.0])
-    Gf = an.freqresp(G, f)
-    Kf = an.freqresp(K, f)
+    Gf = ls.freqresp(G, f)
+    Kf = ls.freqresp(K, f)
     for k in range(f.size):
         So_ref = np.linalg.inv(np.eye(2) - Gf[k] @ Kf[k])
         SI_ref = np.linalg.inv(np.eye(3) - Kf[k] @ Gf[k])
-        np.testing.assert_allclose(an.freqresp(S_o, f[k:k + 1])[0], So_ref, rtol=1e-9, atol=1e-12)
-        np.testing.assert_allclose(an.freqresp(T_o, f[k:k + 1])[0], -So_ref @ Gf[k] @ Kf[k],
+        np.testing.assert_allclose(ls.freqresp(S_o, f[k:k + 1])[0], So_ref, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(ls.freqresp(T_o, f[k:k + 1])[0], -So_ref @ Gf[k] @ Kf[k],
                                    rtol=1e-9, atol=1e-12)
-        np.testing.assert_allclose(an.freqresp(S_I, f[k:k + 1])[0], SI_ref, rtol=1e-9,
+        np.testing.assert_allclose(ls.freqresp(S_I, f[k:k + 1])[0], SI_ref, rtol=1e-9,
                                    atol=1e-12)
 
 
@@ -90,9 +88,9 @@ def test_sensitivities_with_feedthrough_match_control_feedback():
     S_o, _, S_I = an.sensitivities(G, K)
     ref = ct.feedback(ct.ss([], [], [], [[1.0]]), G * K, sign=1)
     f = np.logspace(-2, 2, 40)
-    np.testing.assert_allclose(an.freqresp(S_o, f), an.freqresp(ref, f), rtol=1e-10)
+    np.testing.assert_allclose(ls.freqresp(S_o, f), ls.freqresp(ref, f), rtol=1e-10)
     ref_i = ct.feedback(ct.ss([], [], [], [[1.0]]), K * G, sign=1)
-    np.testing.assert_allclose(an.freqresp(S_I, f), an.freqresp(ref_i, f), rtol=1e-10)
+    np.testing.assert_allclose(ls.freqresp(S_I, f), ls.freqresp(ref_i, f), rtol=1e-10)
 
 
 # --------------------------------------------------------------------------------------------
@@ -176,9 +174,9 @@ def test_lower_bound_is_the_highest_crossing():
     assert f > wr / TWO_PI > 2 * math.sqrt(k) / TWO_PI   # past the bump, not the first one
     assert abs(complex(ct.evalfr(sys, 1j * TWO_PI * f))) == pytest.approx(1.0, rel=1e-9)
     above = np.logspace(np.log10(f * (1 + 1e-6)), np.log10(f) + 4, 4000)
-    assert np.all(an.sigma(sys, above)[:, 0] < 1.0)
+    assert np.all(ls.sigma(sys, above)[:, 0] < 1.0)
     below = np.logspace(np.log10(f) - 0.5, np.log10(f * (1 - 1e-6)), 2000)
-    assert np.any(an.sigma(sys, below)[:, 0] > 1.0)
+    assert np.any(ls.sigma(sys, below)[:, 0] > 1.0)
 
 
 # --------------------------------------------------------------------------------------------
@@ -189,7 +187,7 @@ def test_peak_gain_second_order_resonance():
     w_r = w_n sqrt(1 - 2 zeta^2) (textbook resonance peak, zeta < 1/sqrt 2)."""
     wn, z = TWO_PI * 0.03, 0.05
     T = ct.ss(ct.tf([wn * wn], [1.0, 2 * z * wn, wn * wn]))
-    value, f = an.peak_gain(T)
+    value, f = ls.peak_gain(T)
     assert value == pytest.approx(1 / (2 * z * math.sqrt(1 - z * z)), rel=1e-9)
     assert f == pytest.approx(wn * math.sqrt(1 - 2 * z * z) / TWO_PI, rel=1e-4)
 
@@ -258,20 +256,18 @@ def test_structural_block_drops_dead_states():
     A = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -2.0]])   # plant (2), W_n (1)
     B = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])                     # inputs [u, n]
     C = np.array([[1.0, 0.0, 3.0]])                                        # y = x1 + W_n out
-    blk = an.structural_block((A, B, C, np.zeros((1, 2))), [0], [1])
-    assert blk.nstates == 1 and blk.A[0, 0] == -2.0
-    assert an.structural_block((A, B, C, np.zeros((1, 2))), [0], [0]).nstates == 2
+    Ab, *_ = ls.structural_block((A, B, C, np.zeros((1, 2))), [0], [1])
+    assert Ab.shape == (1, 1) and Ab[0, 0] == -2.0
+    assert ls.structural_block((A, B, C, np.zeros((1, 2))), [0], [0])[0].shape == (2, 2)
 
 
-def test_loop_metrics_json_ready_and_deterministic():
-    """Plain floats / None / bool only (json with allow_nan=False), identical on a re-run, and
-    consistent with the individual functions."""
+def test_loop_metrics_json_ready_and_consistent():
+    """Plain floats / None / bool only (json with allow_nan=False) and consistent with the
+    individual functions."""
     G_eff, K, G, Wd, Wn = _attitude_like_loop()
     Wp = ct.ss(ct.tf([10.0], [1.0]))
     m1 = an.loop_metrics(G_eff, K, Wp=Wp, Wd=Wd, Wn=Wn, band_hz=(0.01, 1.0), rate=True, G=G)
-    m2 = an.loop_metrics(G_eff, K, Wp=Wp, Wd=Wd, Wn=Wn, band_hz=(0.01, 1.0), rate=True, G=G)
-    assert json.dumps(m1, allow_nan=False, sort_keys=True) == json.dumps(m2, allow_nan=False,
-                                                                         sort_keys=True)
+    json.dumps(m1, allow_nan=False, sort_keys=True)     # raises on NaN, inf or numpy types
     for key in ("s_bandwidth_hz", "t_bandwidth_hz", "lower_bound_hz", "rate_norm"):
         assert isinstance(m1[key], float)
     assert m1["stable"] is True

@@ -12,6 +12,7 @@ import pytest
 
 from mgrs_design import analysis as an
 from mgrs_design.cli import main
+from mgrs_design import figure_data
 from mgrs_design.commands import figures as fg
 from mgrs_design.plots import Bound, Curve, Marker, Panel, figure_panels
 
@@ -151,7 +152,7 @@ def test_loop_data_from_plant_matches_direct_analysis(synthetic):
     for loop in ("drag_free", "roll_yaw"):
         P, K, pin, pout = loops[loop]
         m, w = inputs[loop].mission, inputs[loop].weights
-        d = fg.loop_data(loop, P, K, plant_inputs=pin, plant_outputs=pout, band_hz=(0.01, 1.0))
+        d = figure_data.loop_data(loop, P, K, plant_inputs=pin, plant_outputs=pout, band_hz=(0.01, 1.0))
         names = signal_names(loop)
         G_eff = effective_plant(loop, m, w)
         G = loop_blocks(loop, m, w)["plant"]

@@ -17,6 +17,8 @@ import numpy as np
 import scipy.linalg as sla
 
 from mgrs_design import discretize as dz
+from mgrs_design import certify as cert
+from mgrs_design import linsys as ls
 from mgrs_design.artifact import CONVENTION, SCHEMA_NAME, inputs_sha256, loop_dt
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -95,8 +97,8 @@ def synthetic_doc(loop, seed=0, *, mission, root=ROOT, input_files=("weights/mis
     Ck, Dk = Ck * g, Dk * g
     Kd = dz.controller_discrete(Ak, Bk, Ck, Dk, dt, delay_samples=mission.sampling.delay_samples,
                                 realization=realization)
-    N = control.ss(*dz.lower_lft((A, B, C, D), (Ak, Bk, Ck, Dk), ny, nu))
-    gamma, peak = (control.linfnorm(N) if dz.is_stable(N.A) else (0.0, 0.0))
+    N = control.ss(*ls.lft((A, B, C, D), (Ak, Bk, Ck, Dk), n_measurement=ny, n_control=nu))
+    gamma, peak = (control.linfnorm(N) if ls.is_stable(N.A) else (0.0, 0.0))
     digest, per_file = inputs_sha256(input_files, root)
     doc = {
         "schema": SCHEMA_NAME,
@@ -118,7 +120,7 @@ def synthetic_doc(loop, seed=0, *, mission, root=ROOT, input_files=("weights/mis
         "provenance": {"inputs_sha256": digest, "input_files": per_file,
                        "version": "synthetic-test"},
     }
-    doc["metrics"].update({k: v for k, v in dz.verify_discrete_loop(doc).items()
+    doc["metrics"].update({k: v for k, v in cert.verify_discrete_loop(doc).items()
                            if k in ("discrete_gamma", "discrete_stable")})
     return doc
 

@@ -1,4 +1,4 @@
-"""The design pipeline and ``mgrs-design design``: acceptance of issue 5.
+"""The design pipeline and ``mgrs-design design``.
 
 One module-scoped run designs all three loops into a scratch copy of the repository's input
 files; the tests read its results. Independent references: a dense frequency sweep of the
@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from helpers import ROOT
 from mgrs_design.cli import main
 from mgrs_design.design import design_loops, scaled_realization
 
-ROOT = Path(__file__).resolve().parents[1]
 INPUTS = ("mission.toml", "thrusters.toml", "drag_free.toml", "pitch.toml", "roll_yaw.toml")
 
 

@@ -1,4 +1,4 @@
-"""Discretization, realization and discrete-loop checks (issue 7), each against a named source."""
+"""Discretization, realization and discrete-loop checks, each against a named source."""
 
 from __future__ import annotations
 
@@ -6,7 +6,11 @@ import numpy as np
 import pytest
 import scipy.signal as ss
 
+from helpers import digest, fresh_process_output
 from mgrs_design import discretize as dz
+from mgrs_design import realization as rz
+from mgrs_design import certify as cert
+from mgrs_design import linsys as ls
 from test_artifact_fixtures import random_stable, synthetic_doc
 
 DT = 0.1  # the drag-free rate of the mission file, Sec. 7
@@ -79,7 +83,7 @@ def _gramians(A, B, C):
 def test_balanced_gramians_equal_and_diagonal_moore1981(sys12):
     """Definition (Moore 1981): in balanced coordinates P = Q = diag(hsv)."""
     Kd = dz.tustin(*sys12, DT)
-    bal = dz.balanced_realization(*Kd, dt=DT)
+    bal = rz.balanced_realization(*Kd, dt=DT)
     P, Q = _gramians(bal.A, bal.B, bal.C)
     scale = bal.hsv[0]
     np.testing.assert_allclose(P, np.diag(bal.hsv), atol=1e-9 * scale)
@@ -91,7 +95,7 @@ def test_balanced_hsv_match_gramian_product_eigenvalues(sys12):
     """Definition: hsv_i = sqrt(lambda_i(P Q)) with P, Q from scipy's Lyapunov solver on the
     original coordinates (independent of SLICOT AB09AD used by the code)."""
     Kd = dz.tustin(*sys12, DT)
-    bal = dz.balanced_realization(*Kd, dt=DT)
+    bal = rz.balanced_realization(*Kd, dt=DT)
     P, Q = _gramians(*Kd[:3])
     ref = np.sort(np.sqrt(np.abs(np.linalg.eigvals(P @ Q))))[::-1]
     np.testing.assert_allclose(bal.hsv, ref, rtol=1e-6, atol=1e-9 * ref[0])
@@ -108,8 +112,8 @@ def test_balanced_survives_physical_units_and_near_minimal_states(rng):
     B = np.vstack([B, 1e-20 * Bs * np.abs(B).max()])
     C = np.hstack([C, Cs * np.abs(C).max()])
     Kd = dz.tustin(A, B, C, D, DT)
-    bal = dz.balanced_realization(*Kd, dt=DT)
-    assert dz.is_stable(bal.A, DT) and bal.n_removed >= 1
+    bal = rz.balanced_realization(*Kd, dt=DT)
+    assert ls.is_stable(bal.A, DT) and bal.n_removed >= 1
     for w in np.geomspace(1e-6, np.pi / DT, 40):
         p = np.exp(1j * w * DT)
         g = freqresp(*Kd, p)
@@ -119,15 +123,15 @@ def test_balanced_survives_physical_units_and_near_minimal_states(rng):
 def test_tustin_preserves_hankel_singular_values(sys12):
     """Analytic result: the bilinear transform preserves the Hankel singular values
     (Al-Saggaf and Franklin 1987; Glover 1984, Sec. 9)."""
-    hc = dz.balanced_realization(*sys12).hsv
-    hd = dz.balanced_realization(*dz.tustin(*sys12, DT), dt=DT).hsv
+    hc = rz.balanced_realization(*sys12).hsv
+    hd = rz.balanced_realization(*dz.tustin(*sys12, DT), dt=DT).hsv
     np.testing.assert_allclose(hd, hc, rtol=1e-6, atol=1e-10 * hc[0])
 
 
 def test_balanced_keeps_transfer_function_dense_sweep(sys12):
     """Dense frequency sweep: the balanced realization has the same transfer function."""
     Kd = dz.tustin(*sys12, DT)
-    bal = dz.balanced_realization(*Kd, dt=DT)
+    bal = rz.balanced_realization(*Kd, dt=DT)
     for w in np.geomspace(1e-5, np.pi / DT, 60):
         p = np.exp(1j * w * DT)
         g = freqresp(*Kd, p)
@@ -145,7 +149,7 @@ def test_balanced_splits_unstable_and_marginal_poles(rng):
     T = np.linalg.qr(rng.normal(size=(10, 10)))[0]
     A, B, C = T @ A @ T.T, T @ B, C @ T.T
     Kd = dz.tustin(A, B, C, D, DT)
-    bal = dz.balanced_realization(*Kd, dt=DT)
+    bal = rz.balanced_realization(*Kd, dt=DT)
     assert bal.n_unstable == 2 and bal.realization == "balanced+schur"
     for w in np.geomspace(1e-3, 0.9 * np.pi / DT, 30):
         p = np.exp(1j * w * DT)
@@ -164,7 +168,7 @@ def test_balanced_removes_uncontrollable_mode_minreal(rng):
     B = np.vstack([B, [[0.0]]])
     C = np.hstack([C, [[1.0]]])
     Kd = dz.tustin(A, B, C, D, DT)
-    bal = dz.balanced_realization(*Kd, dt=DT)
+    bal = rz.balanced_realization(*Kd, dt=DT)
     assert bal.n_removed == 1 and bal.A.shape == (6, 6)
     p = np.exp(0.3j * DT)
     np.testing.assert_allclose(freqresp(*bal[:4], p), freqresp(*Kd, p), rtol=1e-8)
@@ -175,7 +179,7 @@ def test_lower_lft_matches_frequency_domain_formula(rng):
     with a non-zero D22 and Dk to exercise the algebraic loop."""
     P = random_stable(rng, 7, 3 + 2, 2 + 2)
     K = random_stable(rng, 4, 2, 2)
-    N = dz.lower_lft(P, K, nmeas=2, ncon=2)
+    N = ls.lft(P, K, n_measurement=2, n_control=2)
     for w in (1e-3, 0.2, 4.0):
         s = 1j * w
         G, k = freqresp(*P, s), freqresp(*K, s)
@@ -190,21 +194,21 @@ def test_integrator_with_one_sample_delay_jury_boundary(kdt, stable):
     Pc = ([[0.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]])  # [w, u] -> [z, y]
     Pd = dz.zoh(*Pc, DT)
     Kd = dz.add_output_delay(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[-k]], 1)
-    A, *_ = dz.discrete_closed_loop(Pd, Kd, nmeas=1, ncon=1)
-    assert dz.is_stable(A, DT) is stable
+    A, *_ = ls.lft(Pd, Kd, n_measurement=1, n_control=1)
+    assert ls.is_stable(A, DT) is stable
     rho = max(abs(np.roots([1.0, -1.0, kdt])))
-    assert dz.spectral_abscissa(A, DT) == pytest.approx(rho, rel=1e-12)
+    assert ls.spectral_abscissa(A, DT) == pytest.approx(rho, rel=1e-12)
 
 
 def test_verify_discrete_loop_against_dense_sweep(mission):
     """The synthetic pitch loop is stable by the small-gain theorem; its discrete ||N||inf
     (hinfnorm) is bracketed by a dense log-spaced sweep of sigma_max on the unit circle."""
     doc = synthetic_doc("pitch", 3, mission=mission)
-    res = dz.verify_discrete_loop(doc)
+    res = cert.verify_discrete_loop(doc)
     assert res["discrete_stable"] is True
     P = [np.asarray(doc["generalized_plant_discrete"][k]) for k in "ABCD"]
     K = [np.asarray(doc["controller"]["discrete"][k]) for k in "ABCD"]
-    N = dz.discrete_closed_loop(P, K, 1, 1)
+    N = ls.lft(P, K, n_measurement=1, n_control=1)
     dt = doc["controller"]["discrete"]["dt"]
     sweep = max(np.linalg.svd(freqresp(*N, np.exp(1j * w * dt)), compute_uv=False)[0]
                 for w in np.concatenate([[0.0], np.geomspace(1e-7, np.pi / dt, 3000)]))
@@ -222,7 +226,7 @@ def test_verify_discrete_loop_reports_unstable_loop_without_norm():
     doc = {"generalized_plant": {"n_measurement": 1, "n_control": 1},
            "generalized_plant_discrete": dict(zip("ABCD", Pd)),
            "controller": {"discrete": {**dict(zip("ABCD", Kd)), "dt": DT}}}
-    res = dz.verify_discrete_loop(doc)
+    res = cert.verify_discrete_loop(doc)
     assert res["discrete_stable"] is False and res["discrete_gamma"] is None
 
 
@@ -243,12 +247,15 @@ def test_tustin_refuses_pole_at_two_over_dt():
         dz.tustin([[2.0 / DT]], [[1.0]], [[1.0]], [[0.0]], DT)
 
 
-def test_controller_discrete_is_deterministic(sys12):
-    """Same inputs, same bits (byte-identical artifacts from `make designs` run twice)."""
+def test_controller_discrete_same_bits_in_a_fresh_process(sys12):
+    """Same inputs, same bits in another interpreter (byte-identical artifacts from
+    `make designs` run twice)."""
     a = dz.controller_discrete(*sys12, DT)
-    b = dz.controller_discrete(*sys12, DT)
-    for k in "ABCD":
-        assert a[k].tobytes() == b[k].tobytes()
+    arrays = repr(tuple(np.asarray(m).tolist() for m in sys12))
+    code = ("import numpy as np; from helpers import digest; from mgrs_design import discretize; "
+            f"k = discretize.controller_discrete(*[np.array(m) for m in {arrays}], {DT!r}); "
+            "print(digest(*(k[x] for x in 'ABCD')))")
+    assert fresh_process_output(code) == digest(*(a[k] for k in "ABCD"))
 
 
 def test_controller_discrete_does_not_depend_on_units(sys12):

@@ -6,7 +6,8 @@ import numpy as np
 import control as ct
 import pytest
 
-from mgrs_design.hinf import HinfResult, hinfnorm, hinfsyn, is_stable, lft, lft_arrays
+from helpers import digest, fresh_process_output
+from mgrs_design.hinf import HinfResult, hinfnorm, hinfsyn, is_stable, lft
 from mgrs_design.hinf.examples import skogestad_sks_plant
 
 
@@ -36,12 +37,12 @@ def test_lft_matches_python_control_lft_with_d22(rng):
               rng.standard_normal((4, n)), rng.standard_normal((4, 3)))
     K = ct.ss(rng.standard_normal((nk, nk)), rng.standard_normal((nk, 2)),
               rng.standard_normal((1, nk)), 0.1 * rng.standard_normal((1, 2)))
-    ours = lft(P, K, nmeas=2, ncon=1)
+    ours = lft(P, K, n_measurement=2, n_control=1)
     ref = P.lft(K, nu=1, ny=2)  # python-control's implementation, an independent reference
     w = np.logspace(-2, 2, 7)
     assert np.allclose(_freq(ours, w), _freq(ref, w), rtol=1e-9, atol=1e-12)
-    arrays = lft_arrays(P.A, P.B, P.C, P.D, K.A, K.B, K.C, K.D, 2, 1)
-    assert np.allclose(arrays[0], ours.A)
+    arrays = lft((P.A, P.B, P.C, P.D), (K.A, K.B, K.C, K.D), n_measurement=2, n_control=1)
+    assert np.array_equal(arrays[0], ours.A)
 
 
 def test_loop_shifting_d22_same_optimum():
@@ -63,9 +64,12 @@ def test_loop_shifting_d22_same_optimum():
     assert np.allclose(_freq(r2.CL, w), _freq(ref, w), rtol=1e-8, atol=1e-10)
 
 
-def test_same_inputs_same_result_bytes():
+def test_same_inputs_same_result_bytes_in_a_fresh_process():
+    """The controller's bytes do not depend on the process (hash seed, caches, import order)."""
     a = hinfsyn(skogestad_sks_plant(), 1, 1)
-    b = hinfsyn(skogestad_sks_plant(), 1, 1)
-    assert a.gamma == b.gamma
-    assert a.K.A.tobytes() == b.K.A.tobytes()
-    assert a.log == b.log
+    code = ("from helpers import digest; from mgrs_design.hinf import hinfsyn; "
+            "from mgrs_design.hinf.examples import skogestad_sks_plant; "
+            "r = hinfsyn(skogestad_sks_plant(), 1, 1); "
+            "print(repr(r.gamma), digest(r.K.A, r.K.B, r.K.C, r.K.D), len(r.log))")
+    assert fresh_process_output(code) == f"{a.gamma!r} {digest(a.K.A, a.K.B, a.K.C, a.K.D)} " \
+                                         f"{len(a.log)}"

@@ -6,6 +6,7 @@ import numpy as np
 import control as ct
 import pytest
 
+from helpers import random_stable_arrays
 from mgrs_design.hinf import hinfnorm, is_stable, has_imaginary_eig, linf_norm
 
 
@@ -21,11 +22,8 @@ def _dense_sweep_peak(sys, w):
 
 
 def _rss(rng, n, p, m, dt=None):
-    """Seeded random stable system (python-control's rss uses the global generator)."""
-    A = rng.standard_normal((n, n))
-    A -= (np.max(np.linalg.eigvals(A).real) + rng.uniform(0.05, 1.0)) * np.eye(n)
-    sys = ct.ss(A, rng.standard_normal((n, m)), rng.standard_normal((p, n)),
-                rng.standard_normal((p, m)))
+    """Seeded random stable system (:func:`helpers.random_stable_arrays`)."""
+    sys = ct.ss(*random_stable_arrays(rng, n, p, m))
     return ct.c2d(sys, dt) if dt else sys
 
 

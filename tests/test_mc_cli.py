@@ -1,17 +1,16 @@
-"""``mgrs-design mc``: outputs, reproducibility across jobs and Dask, user errors (issue 6)."""
+"""``mgrs-design mc``: outputs, reproducibility across jobs and Dask, user errors."""
 
 from __future__ import annotations
 
 import json
-import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from helpers import ROOT
 from mgrs_design.cli import main
 
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def _run(tmp: Path, name: str, *extra: str) -> tuple[int, Path]:

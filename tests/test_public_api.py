@@ -17,4 +17,5 @@ def test_importing_the_package_loads_no_layer():
     code = ("import sys, mgrs_design; "
             "print(sorted(m for m in sys.modules if m.startswith('mgrs_design.')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "[]"
+    # the lazy-export helper itself is the only submodule loaded: no layer
+    assert out.stdout.strip() == "['mgrs_design._lazy']"

@@ -1,29 +1,26 @@
-"""Lifted-parameter LMI certificate and worst-case search (issue 6)."""
+"""Lifted-parameter LMI certificate and worst-case search."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from mgrs_design.artifact.io import read_design
-from mgrs_design.design import load_inputs
 from mgrs_design.robust import lmi
-from mgrs_design.robust import montecarlo as mc
+from mgrs_design import robust as rb
+from mgrs_design.robust import family as rfam
 from mgrs_design.robust.worstcase import box_corners, worst_case_search
 
 
 @pytest.fixture(scope="module")
-def setup():
-    inp = load_inputs("drag_free")
-    fam = mc.family_from_design(read_design("designs/drag_free.json"), inp.mission, inp.weights)
-    return fam, mc.box_from_mission(inp.mission)
+def setup(drag_free_design, drag_free_family):
+    return drag_free_family, rb.box_from_mission(drag_free_design[0].mission)
 
 
 def test_lifted_basis_reproduces_eq21_and_bounds_enclose_samples(setup):
     fam, box = setup
-    smp = mc.draw_samples(box, 200, 11)
+    smp = rb.draw_samples(box, 200, 11)
     p = lmi.lift(smp.theta)
-    rows = mc._plant_rows(smp.omega, smp.omega_dot, smp.stiffness, fam.m_inv)
+    rows = rfam._plant_rows(smp.omega, smp.omega_dot, smp.stiffness, fam.m_inv)
     affine = np.einsum("sk,kij->sij", p, lmi.lifted_basis(fam.m_inv))
     np.testing.assert_allclose(affine, rows, rtol=0, atol=1e-15 * np.abs(rows).max())
     lo, hi = lmi.lifted_bounds(box)
@@ -60,7 +57,7 @@ def test_worst_case_search_beats_every_corner_and_is_certified(setup):
     corners = box_corners(box)
     wc = worst_case_search(fam, box, starts=1, maxfev=60)
     assert wc.hinf >= wc.corner_max * (1 - 1e-9)
-    r = mc.evaluate(fam, mc.Samples.from_theta(wc.theta))
+    r = rb.evaluate(fam, rb.Samples.from_theta(wc.theta))
     assert r.hinf[0] == pytest.approx(wc.hinf, rel=1e-12)
     assert np.all(wc.theta >= box.lower) and np.all(wc.theta <= box.upper)
     assert wc.margin == pytest.approx(1.0 - wc.hinf)
@@ -77,7 +74,7 @@ def test_small_gain_certificate_encloses_samples_and_gamma_matches_slycot(setup)
     lo, hi = lmi.lifted_bounds(box)
     Ac, dirs, rv, cv = lmi._small_gain_data(fam, lo, hi)
     basis = lmi.lifted_basis(fam.m_inv) * fam.gain[None]
-    smp = mc.draw_samples(box, 300, 4)
+    smp = rb.draw_samples(box, 300, 4)
     t6 = np.array([1.0, 1.0, 1.0, r.alpha, r.alpha, r.alpha])
     d = (np.einsum("sk,kij->sij", lmi.lift(smp.theta) - 0.5 * (lo + hi), basis)) / t6
     assert np.max(np.linalg.norm(d, 2, axis=(1, 2))) <= r.rho * (1 + 1e-12)

@@ -30,7 +30,7 @@ print(json.dumps(sorted(m for m in sys.modules if m.startswith("mgrs_design.")))
 """
 
 
-def test_issue8_sim_imports_no_synthesis_code():
+def test_sim_imports_no_synthesis_code():
     out = subprocess.run([sys.executable, "-c", _CHILD, str(ROOT / "mgrs_design")],
                          capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert out.returncode == 0, out.stderr
@@ -42,7 +42,7 @@ def test_issue8_sim_imports_no_synthesis_code():
     assert unexpected == [], f"the simulator imports modules outside its allowed set: {unexpected}"
 
 
-def test_issue8_boundary_check_detects_a_forbidden_import(tmp_path):
+def test_boundary_check_detects_a_forbidden_import(tmp_path):
     """The check above can fail: a copy of the package whose simulator imports models is caught."""
     import shutil
     pkg = tmp_path / "mgrs_design"

@@ -109,7 +109,7 @@ def json_run(fixture_designs, tmp_path_factory):
     return code, out
 
 
-def test_issue8_json_controllers_short_run(json_run, mission):
+def test_json_controllers_short_run(json_run, mission):
     code, out = json_run
     summary = json.loads((out / "json" / "summary.json").read_text())
     timing = json.loads((out / "json" / "timing.json").read_text())
@@ -127,13 +127,12 @@ def test_issue8_json_controllers_short_run(json_run, mission):
         assert (out / "json" / name).stat().st_size > 10_000
 
 
-def test_issue8_spectral_statistics_in_summary(json_run, mission):
+def test_spectral_statistics_in_summary(json_run, mission):
     """The follow-up keys: log-binned maximum between the band mean and the per-bin maximum
     (an average of in-band bins), the Welch dof of the run's own segments, and the exceedance
     probability of white noise at the measured mean level."""
     from mgrs_design.sim.runner import SPECTRAL_KEYS
-    from mgrs_design.sim.spectra import (exceedance_probability, welch_bin_weights, welch_dof,
-                                         welch_layout)
+    from mgrs_design.sim.spectra import welch_bin_weights, welch_dof, welch_layout
     summary = json.loads((json_run[1] / "json" / "summary.json").read_text())
     assert all(k in summary for k in SPECTRAL_KEYS) and summary["logbins_per_decade"] == 10
     per_bin = np.array(summary["residual_asd_max_in_band"])
@@ -153,13 +152,23 @@ def test_issue8_spectral_statistics_in_summary(json_run, mission):
     # "5 to 6 degrees of freedom" in docs/validation.md
     assert summary["welch_dof"] == pytest.approx(welch_dof(nperseg, noverlap, 3), rel=1e-12)
     assert 5.0 < summary["welch_dof"] < 6.0
-    _, p_any = exceedance_probability(mean, summary["requirement"], summary["welch_bins_in_band"],
-                                      weights=welch_bin_weights(nperseg, noverlap, 3))
-    np.testing.assert_allclose(summary["residual_exceedance_probability"], p_any, rtol=1e-12)
-    assert all(0 <= p <= 1 for p in summary["residual_exceedance_probability_chi2"])
+    # exceedance probability of one bin, Q = sum w_i E_i (unit exponentials, sum w = 1), is
+    # bracketed analytically without the hypoexponential closed form the code uses:
+    # w_max E_1 <= Q <= w_max (E_1 + ... + E_K), so exp(-x / w_max) <= P(Q > x) <=
+    # Gamma(K).sf(x / w_max); then P(any of n bins) = 1 - (1 - p)^n
+    from scipy.stats import gamma
+    w = welch_bin_weights(nperseg, noverlap, 3)
+    x = (summary["requirement"] / mean) ** 2
+    n_in = summary["welch_bins_in_band"]
+    lo = -np.expm1(n_in * np.log1p(-np.exp(-x / w.max())))
+    hi = -np.expm1(n_in * np.log1p(-gamma.sf(x / w.max(), w.size)))
+    p_any = np.array(summary["residual_exceedance_probability"])
+    assert np.all(lo <= p_any * (1 + 1e-12)) and np.all(p_any <= hi * (1 + 1e-12))
+    # the scaled chi-square law has the lighter tail (Welch 1967; see exceedance_probability)
+    assert np.all(np.array(summary["residual_exceedance_probability_chi2"]) < p_any)
 
 
-def test_issue8_c_headers_agree_with_json(fixture_designs, json_run, tmp_path, capsys):
+def test_c_headers_agree_with_json(fixture_designs, json_run, tmp_path, capsys):
     """The compiled headers (double) give the JSON run's summary to rounding."""
     code, cap = _run(capsys, fixture_designs, tmp_path, "--controller", "c", "--seed", "3")
     c = json.loads(cap.out)
@@ -171,7 +180,7 @@ def test_issue8_c_headers_agree_with_json(fixture_designs, json_run, tmp_path, c
     assert c["passed"] == j["passed"]
 
 
-def test_issue8_same_seed_same_summary_bytes(fixture_designs, json_run, tmp_path, capsys):
+def test_same_seed_same_summary_bytes(fixture_designs, json_run, tmp_path, capsys):
     code, _ = _run(capsys, fixture_designs, tmp_path, "--seed", "3")
     first = (json_run[1] / "json" / "summary.json").read_bytes()
     assert (tmp_path / "json" / "summary.json").read_bytes() == first
@@ -251,7 +260,7 @@ def _hash(doc):
                                         (_schema, "schema"), (_hash, "stale")],
                          ids=["wrong-shape", "nan", "wrong-schema", "hash-mismatch"])
 @pytest.mark.parametrize("kind", ["json", "c"])
-def test_issue8_corrupt_or_stale_artifact_exit_2(fixture_designs, tmp_path, capsys, edit, what,
+def test_corrupt_or_stale_artifact_exit_2(fixture_designs, tmp_path, capsys, edit, what,
                                                  kind):
     bad = _corrupt(fixture_designs, tmp_path / "designs", "pitch", edit)
     code, cap = _run(capsys, bad, tmp_path / "out", "--controller", kind)
@@ -262,7 +271,7 @@ def test_issue8_corrupt_or_stale_artifact_exit_2(fixture_designs, tmp_path, caps
     assert cap.out == ""
 
 
-def test_issue8_header_hash_mismatch_exit_2(fixture_designs, tmp_path, capsys):
+def test_header_hash_mismatch_exit_2(fixture_designs, tmp_path, capsys):
     """A header whose inputs hash differs from its JSON is refused with --controller c."""
     bad = tmp_path / "designs"
     shutil.copytree(fixture_designs, bad)
@@ -276,7 +285,7 @@ def test_issue8_header_hash_mismatch_exit_2(fixture_designs, tmp_path, capsys):
 
 
 @pytest.mark.parametrize("loop, why", [("drag_free", "housing gap"), ("pitch", "attitude left")])
-def test_issue8_diverging_loop_exits_1(fixture_designs, tmp_path, capsys, loop, why):
+def test_diverging_loop_exits_1(fixture_designs, tmp_path, capsys, loop, why):
     """A destabilizing (sign-flipped) controller fails the run; it does not crash."""
     def flip(doc):
         doc["controller"]["discrete"]["C"] = [[-v for v in row] for row in
@@ -290,7 +299,7 @@ def test_issue8_diverging_loop_exits_1(fixture_designs, tmp_path, capsys, loop, 
 # -- the acceptance run on the real designs ------------------------------------------------------
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["json", "c"])
-def test_issue8_eight_hour_run_on_designs_passes(tmp_path, capsys, kind, mission):
+def test_eight_hour_run_on_designs_passes(tmp_path, capsys, kind, mission):
     if not all((ROOT / "designs" / f"{loop}.json").exists()
                for loop in ("drag_free", "pitch", "roll_yaw")):
         pytest.fail("designs/*.json missing: run make designs first")

@@ -38,12 +38,12 @@ def random_wrenches(cfg, count, seed):
                                                size=(count, 6))
 
 
-def test_issue4_random_wrenches_exact_and_within_bounds(cfg):
+def test_random_wrenches_exact_and_within_bounds(cfg):
     """2,000 seeded random wrenches inside the box (10,000 in the next test)."""
     check_sequence(cfg, random_wrenches(cfg, 2000, 20261213), smoothing=0.1)
 
 
-def test_issue4_10000_random_wrenches_exact_and_within_bounds(cfg):
+def test_10000_random_wrenches_exact_and_within_bounds(cfg):
     """Issue 4 acceptance: 10,000 seeded wrenches, with and without smoothing."""
     check_sequence(cfg, random_wrenches(cfg, 10_000, 4), smoothing=0.1)
     check_sequence(cfg, random_wrenches(cfg, 10_000, 5), smoothing=0.0)

@@ -16,7 +16,7 @@ def run_cli(capsys, *argv):
     return code, out.out, out.err
 
 
-def test_issue4_json_keys_and_feasibility(capsys):
+def test_thrusters_json_keys_and_feasibility(capsys):
     code, out, _ = run_cli(capsys, "--json", "--samples", "50")
     assert code == 0
     d = json.loads(out)

@@ -8,7 +8,7 @@ mission file), then, independently of the numbers stored in the file:
   the file's ``gamma`` within ``--gamma-rtol``;
 * compare ``provenance.input_files`` with the current files (a stale design fails, naming the
   design, the changed files and "run make designs");
-* close the discrete loop (:func:`mgrs_design.discretize.verify_discrete_loop`): it must be
+* close the discrete loop (:func:`mgrs_design.certify.verify_discrete_loop`): it must be
   stable, and its ||N_d||inf must equal the recorded ``metrics.discrete_gamma``;
 * check the C header ``designs/<loop>.h`` (:func:`mgrs_design.artifact.c_header.verify_header`).
 
@@ -65,7 +65,7 @@ def check_design(path: Path, root: Path, mission, *, gamma_rtol: float = GAMMA_R
     """
     from ..artifact.c_header import verify_header
     from ..artifact.io import read_design, stale_inputs
-    from ..discretize import verify_discrete_loop
+    from ..certify import verify_discrete_loop
     from ..hinf import hinfnorm, is_stable
 
     design = read_design(path, mission=mission)

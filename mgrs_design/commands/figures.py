@@ -14,9 +14,9 @@ Writes, from the current ``designs/*.json`` and weight files:
 * ``sv_attitude.png``: S_o and T_o of pitch and roll/yaw (Fig. 12) and the rate transfer
   ``N_rate`` of Sec. 6.3 against the eq. (27) rate bound.
 
-Every loop quantity is recomputed from the artifact alone (its generalized plant P and
-controller K, u = K y): ``G_eff = P[y, u]``, ``G W_d = P[y, d]``, ``W_n = P[y, n]``,
-``W_p G W_d = P[z_e, d]``. A missing or stale design is a one-line error ("run make designs",
+Every loop quantity is recomputed from the artifact alone by
+:func:`mgrs_design.figure_data.loop_data` (its generalized plant P and controller K,
+u = K y). A missing or stale design is a one-line error ("run make designs",
 exit 2).
 """
 
@@ -24,16 +24,17 @@ from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping
+from typing import TYPE_CHECKING, Mapping
 
 import numpy as np
-import control as ct
 
 from ..errors import ArtifactError
 
-__all__ = ["register", "run", "LoopData", "loop_data", "make_figures", "FIGURES"]
+if TYPE_CHECKING:
+    from ..figure_data import LoopData
+
+__all__ = ["register", "run", "make_figures", "FIGURES"]
 
 FIGURES = ("weights_drag_free.png", "weights_attitude.png", "sv_drag_free.png",
            "sv_attitude.png")
@@ -52,83 +53,6 @@ def register(subparsers) -> None:
     p.add_argument("--out", default=str(Path("docs") / "figures"), metavar="DIR",
                    help="output directory (default docs/figures)")
     p.set_defaults(func=run)
-
-
-# --------------------------------------------------------------------------------------------
-# loop data from a generalized plant and a controller
-# --------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class LoopData:
-    """Everything the singular-value figures draw for one loop (frequencies in Hz)."""
-
-    loop: str
-    f_hz: np.ndarray
-    sv_s: np.ndarray
-    sv_t: np.ndarray
-    sv_si: np.ndarray
-    sv_wpgwd: np.ndarray
-    sv_rate: np.ndarray | None
-    s_bandwidth_hz: float | None
-    t_bandwidth_hz: float | None
-    lower_bound_hz: float | None
-    rate_norm: float | None
-
-
-def loop_data(loop: str, P: ct.StateSpace, K: ct.StateSpace, *, plant_inputs, plant_outputs,
-              band_hz, points_per_decade: int = 100) -> LoopData:
-    """Sensitivities, bandwidths, the lower bound and (attitude) N_rate from ``P`` and ``K``.
-
-    Parameters
-    ----------
-    loop : str
-    P : StateSpace
-        Generalized plant, inputs ``[d, n, u]`` and outputs ``[z, y]`` named as in
-        :func:`mgrs_design.interconnect.signal_names`.
-    K : StateSpace
-        Controller, ``u = K y``.
-    plant_inputs, plant_outputs : sequence of str
-        Signal names of ``P`` (from the artifact).
-    band_hz : (float, float)
-    points_per_decade : int
-        Density of the plotted grid.
-    """
-    from .. import analysis as an
-    from ..interconnect import signal_names
-
-    names = signal_names(loop)
-    inp, out = list(plant_inputs), list(plant_outputs)
-
-    def idx(labels, pool):
-        try:
-            return [pool.index(x) for x in labels]
-        except ValueError as exc:
-            raise ArtifactError(f"{loop}: generalized plant lacks signal {exc}; "
-                                "run make designs") from None
-
-    ny = len(names["measurement"])
-    i_d = idx(names["exogenous"][:len(names["control"])], inp)
-    i_n = idx(names["exogenous"][len(names["control"]):], inp)
-    i_u = idx(names["control"], inp)
-    i_y = idx(names["measurement"], out)
-    i_e = idx(names["performance"][:ny], out)
-    G_eff = an.structural_block(P, i_y, i_u)
-    WpGWd = an.structural_block(P, i_e, i_d)
-    if i_u != list(range(len(inp) - len(i_u), len(inp))) or \
-            i_y != list(range(len(out) - ny, len(out))):
-        raise ArtifactError(f"{loop}: generalized plant is not ordered [d, n, u] -> [z, y]; "
-                            "run make designs")
-    S_o, T_o, S_I = an.sensitivities(G_eff, K)
-    f = an.frequency_grid(S_o, WpGWd, extra_hz=tuple(band_hz), points_per_decade=points_per_decade,
-                          margin_decades=1.0)
-    rate = loop != "drag_free"
-    rt = an.rate_transfer_from_plant(P, K, freqs_hz=f) if rate else None
-    return LoopData(
-        loop=loop, f_hz=f, sv_s=an.sigma(S_o, f), sv_t=an.sigma(T_o, f), sv_si=an.sigma(S_I, f),
-        sv_wpgwd=an.sigma(WpGWd, f), sv_rate=rt.sigma(f) if rate else None,
-        s_bandwidth_hz=an.s_bandwidth_hz(S_o, f), t_bandwidth_hz=an.t_bandwidth_hz(T_o, f),
-        lower_bound_hz=an.disturbance_lower_bound_hz(WpGWd, np.eye(WpGWd.ninputs),
-                                                     np.eye(WpGWd.ninputs), f),
-        rate_norm=rt.norm if rate else None)
 
 
 # --------------------------------------------------------------------------------------------
@@ -197,9 +121,9 @@ def sv_panels_attitude(pitch: LoopData, roll_yaw: LoopData, rate_bound: float):
 
 
 def _weight_grid(*weights, band_hz) -> np.ndarray:
-    from .. import analysis as an
+    from ..linsys import frequency_grid
     systems = [w.matrices() for w in weights if w is not None]
-    return an.frequency_grid(*systems, extra_hz=tuple(band_hz), points_per_decade=60,
+    return frequency_grid(*systems, extra_hz=tuple(band_hz), points_per_decade=60,
                              margin_decades=1.0)
 
 
@@ -304,6 +228,7 @@ def make_figures(loops: Mapping[str, tuple], inputs: Mapping[str, object],
     list of Path
         The files written, in :data:`FIGURES` order.
     """
+    from ..figure_data import loop_data
     from ..plots import figure_panels
 
     out = Path(out_dir)

@@ -87,8 +87,8 @@ def run(args) -> int:
     from ..artifact.io import atomic_write_texts, canonical_json, read_design
     from ..mission import load_mission
     from ..robust.executors import run_chunks, single_thread_blas
-    from ..robust.montecarlo import (box_from_mission, draw_samples, family_from_design,
-                                     results_csv, summarize)
+    from ..robust import (box_from_mission, draw_samples, family_from_design, results_csv,
+                          summarize)
     from ..shaping import load_weights
     from ..thrusters import configuration_matrix, load_geometry, row_l1_norms
 

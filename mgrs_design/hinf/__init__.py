@@ -4,19 +4,20 @@ Public API::
 
     from mgrs_design.hinf import hinfsyn, hinfnorm, HinfResult, is_stable, lft
 
-Array-level cores (usable in batch, no StateSpace objects): ``synthesize``,
-:func:`~mgrs_design.hinf.norm.linf_norm`, :func:`~mgrs_design.hinf.norm.has_imaginary_eig`,
-:func:`~mgrs_design.hinf.synthesis.lft_arrays`.
+Array-level cores (usable in batch, no StateSpace objects): ``synthesize`` and
+:func:`~mgrs_design.hinf.norm.linf_norm`. ``is_stable``, ``lft`` and ``has_imaginary_eig`` are
+those of the linear-systems core :mod:`mgrs_design.linsys`, re-exported here.
 """
 
 from __future__ import annotations
 
-from .norm import has_imaginary_eig, is_stable, linf_norm
+from ..linsys import has_imaginary_eig, is_stable, lft
+from .norm import linf_norm
 from .result import HinfResult
 from .riccati import Tolerances
-from .synthesis import BACKOFF_DEFAULT, hinfsyn, lft, lft_arrays, synthesize
+from .synthesis import BACKOFF_DEFAULT, hinfsyn, synthesize
 
-__all__ = ["hinfsyn", "hinfnorm", "HinfResult", "is_stable", "lft", "lft_arrays", "synthesize",
+__all__ = ["hinfsyn", "hinfnorm", "HinfResult", "is_stable", "lft", "synthesize",
            "linf_norm", "has_imaginary_eig", "Tolerances", "BACKOFF_DEFAULT"]
 
 

@@ -18,7 +18,8 @@ goes to ``s = j tan(t / 2)``) and therefore preserves the L-infinity norm exactl
 
 The functions compute the L-infinity norm (the supremum over the imaginary axis or unit
 circle). For a stable system that is the H-infinity norm; callers check stability separately
-with :func:`is_stable`. A system with a pole on the imaginary axis (unit circle) has an
+with :func:`mgrs_design.linsys.is_stable`. The Hamiltonian, the bilinear map and the frequency
+evaluator come from :mod:`mgrs_design.linsys`. A system with a pole on the imaginary axis (unit circle) has an
 unbounded L-infinity norm: :func:`linf_norm` then returns ``inf`` and the pole frequency.
 
 The core works on arrays only; it never reads files or prints.
@@ -30,205 +31,15 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import ConvergenceError, InputError
-from .scaling import balance_states
+from ..linsys import (as_arrays, balance_states, cayley, hamiltonian, imag_axis_tol_default,
+                      imaginary_axis_frequencies, scale_states, sigma_max)
 
-__all__ = ["linf_norm", "has_imaginary_eig", "is_stable", "sigma_max", "freqresp_arrays",
-           "imag_axis_tol_default"]
-
-#: Default relative distance, in units of the Hamiltonian's norm times sqrt(machine epsilon),
-#: below which an eigenvalue counts as lying on the imaginary axis. Eigenvalues of a
-#: Hamiltonian near a tangency are accurate to about sqrt(eps) * ||H|| only, so the test is
-#: generous: a false "on the axis" only costs an extra frequency evaluation, a missed one
-#: would under-estimate the norm.
-imag_axis_tol_default = 10.0
+__all__ = ["linf_norm"]
 
 _EPS = np.finfo(float).eps
 #: Relative half-width of the window searched around crossings that bracket no midpoint
 #: exceeding the level (a resonance sharper than the crossings' accuracy).
 _SHARP_SPAN = 1e-3
-
-
-def _as_arrays(A, B, C, D):
-    A = np.atleast_2d(np.asarray(A, dtype=float))
-    n = A.shape[0] if A.size else 0
-    B = np.asarray(B, dtype=float).reshape(n, -1) if n else np.asarray(B, dtype=float)
-    D = np.atleast_2d(np.asarray(D, dtype=float))
-    p, m = D.shape
-    A = A.reshape(n, n)
-    B = B.reshape(n, m)
-    C = np.asarray(C, dtype=float).reshape(p, n)
-    for name, M in (("A", A), ("B", B), ("C", C), ("D", D)):
-        if not np.all(np.isfinite(M)):
-            raise InputError("argument", f"state-space matrix {name}", "finite numbers",
-                             "<NaN or inf entries>")
-    return A, B, C, D
-
-
-def _cayley(A, B, C, D):
-    """Bilinear map of a discrete system to a continuous one with the same L-inf norm."""
-    n = A.shape[0]
-    Ap = A + np.eye(n)
-    lu = sla.lu_factor(Ap)
-    rc = 1.0 / max(np.linalg.cond(Ap, 1), 1.0)
-    if rc < _EPS * 10:
-        # eigenvalue at z = -1: a pole on the unit circle at the Nyquist frequency
-        return None
-    Ac = sla.lu_solve(lu, A - np.eye(n))
-    Bc = np.sqrt(2.0) * sla.lu_solve(lu, B)
-    Cc = np.sqrt(2.0) * sla.lu_solve(lu, C.T, trans=1).T
-    Dc = D - C @ sla.lu_solve(lu, B)
-    return Ac, Bc, Cc, Dc
-
-
-def is_stable(A, dt=None, *, rtol: float = 0.0) -> bool:
-    """Asymptotic stability of ``x' = A x`` (``dt`` None or 0) or ``x[k+1] = A x[k]``.
-
-    Parameters
-    ----------
-    A : array_like, shape (n, n)
-        State matrix.
-    dt : float, bool or None
-        Sampling time; ``None`` or ``0`` for continuous time.
-    rtol : float
-        Required relative stability margin: continuous time needs
-        ``Re(lambda) < -rtol * |lambda|`` (a minimum damping ratio ``rtol``), discrete time
-        needs ``|lambda| < 1 - rtol``. The default 0 is the plain strict test.
-
-    Returns
-    -------
-    bool
-        ``True`` when every eigenvalue satisfies the test (an empty ``A`` is stable).
-    """
-    A = np.atleast_2d(np.asarray(A, dtype=float))
-    if A.size == 0:
-        return True
-    lam = np.linalg.eigvals(A)
-    if not np.all(np.isfinite(lam)):
-        return False
-    if dt is None or dt is False or dt == 0:
-        return bool(np.all(lam.real < -rtol * np.abs(lam)))
-    return bool(np.all(np.abs(lam) < 1.0 - rtol))
-
-
-def freqresp_arrays(A, B, C, D, s, *, hess=None):
-    """Frequency response ``C (s I - A)^-1 B + D`` at the complex points ``s``.
-
-    ``hess`` may carry a precomputed ``scipy.linalg.hessenberg(A, calc_q=True)``. Returns an
-    array of shape ``(len(s), p, m)``; points at a pole give ``inf`` entries.
-    """
-    A, B, C, D = _as_arrays(A, B, C, D)
-    s = np.atleast_1d(np.asarray(s, dtype=complex))
-    n = A.shape[0]
-    out = np.empty((s.size,) + D.shape, dtype=complex)
-    if n == 0:
-        out[:] = D
-        return out
-    # Hessenberg reduction once, then one complex solve per point
-    H, Q = sla.hessenberg(A, calc_q=True) if hess is None else hess
-    Bq = Q.T @ B
-    Cq = C @ Q
-    eye = np.eye(n)
-    chunk = 64
-    for k0 in range(0, s.size, chunk):
-        sk = s[k0:k0 + chunk]
-        M = sk[:, None, None] * eye[None] - H[None]
-        try:
-            X = np.linalg.solve(M, np.broadcast_to(Bq, (sk.size,) + Bq.shape))
-            out[k0:k0 + sk.size] = Cq[None] @ X + D[None]
-        except np.linalg.LinAlgError:  # a point on a pole: go one by one
-            for j, sj in enumerate(sk):
-                try:
-                    out[k0 + j] = Cq @ np.linalg.solve(sj * eye - H, Bq) + D
-                except np.linalg.LinAlgError:
-                    out[k0 + j] = np.inf
-    return out
-
-
-def sigma_max(A, B, C, D, w, *, hess=None):
-    """Largest singular value of ``G(j w)`` at the real frequencies ``w`` (rad/s)."""
-    G = freqresp_arrays(A, B, C, D, 1j * np.asarray(w, dtype=float), hess=hess)
-    res = np.full(G.shape[0], np.inf)
-    fin = np.all(np.isfinite(G), axis=(1, 2))
-    if G.shape[1] and G.shape[2]:
-        if np.any(fin):
-            res[fin] = np.linalg.svd(G[fin], compute_uv=False)[:, 0]
-    else:
-        res[fin] = 0.0
-    return res
-
-
-def _hamiltonian(A, B, C, D, gamma):
-    """Hamiltonian whose imaginary eigenvalues j w mark sigma_i(G(j w)) = gamma.
-
-    Boyd, Balakrishnan and Kabamba (1989), eq. (5), with R = D^T D - g^2 I, S = D D^T - g^2 I.
-    Returns ``None`` when gamma <= sigma_max(D) (then R is singular or indefinite).
-    """
-    m = B.shape[1]
-    p = C.shape[0]
-    g2 = gamma * gamma
-    R = D.T @ D - g2 * np.eye(m)
-    S = D @ D.T - g2 * np.eye(p)
-    try:
-        cR = sla.cho_factor(-R)
-        cS = sla.cho_factor(-S)
-    except np.linalg.LinAlgError:
-        return None
-    # R^-1 = -(-R)^-1
-    RinvDtC = -sla.cho_solve(cR, D.T @ C)
-    RinvBt = -sla.cho_solve(cR, B.T)
-    SinvC = -sla.cho_solve(cS, C)
-    F = A - B @ RinvDtC
-    H = np.block([[F, -gamma * (B @ RinvBt)],
-                  [gamma * (C.T @ SinvC), -F.T]])
-    return H
-
-
-def _imag_eigs(H, tol):
-    """Non-negative imaginary parts of the eigenvalues of H within the axis tolerance."""
-    lam = np.linalg.eigvals(H)
-    scale = np.linalg.norm(H, 1)
-    thr = tol * np.sqrt(_EPS) * scale
-    sel = np.abs(lam.real) <= thr
-    return np.unique(np.abs(lam[sel].imag))
-
-
-def has_imaginary_eig(A, B, C, D, gamma, dt=None, *, tol: float = imag_axis_tol_default) -> bool:
-    """Whether ``gamma`` is a singular value of the frequency response at some frequency.
-
-    Hamiltonian test of Boyd, Balakrishnan and Kabamba (1989): for ``gamma > sigma_max(D)``,
-    the Hamiltonian ``H(gamma)`` has an eigenvalue on the imaginary axis iff some singular
-    value of ``G(jw)`` equals ``gamma``. For a system without imaginary-axis poles this is
-    ``False`` exactly when ``gamma`` exceeds the L-infinity norm, or lies between two
-    singular-value curves' ranges without touching any.
-
-    Parameters
-    ----------
-    A, B, C, D : array_like
-        State-space matrices.
-    gamma : float
-        Level to test (> 0).
-    dt : float or None
-        Sampling time; discrete systems go through the bilinear map.
-    tol : float
-        An eigenvalue counts as imaginary when ``|Re| <= tol * sqrt(eps) * ||H||_1``.
-
-    Returns
-    -------
-    bool
-        ``True`` also when ``gamma <= sigma_max(D)`` (the level is met at infinity).
-    """
-    A, B, C, D = _as_arrays(A, B, C, D)
-    if not (dt is None or dt is False or dt == 0):
-        mapped = _cayley(A, B, C, D)
-        if mapped is None:
-            return True
-        A, B, C, D = mapped
-    H = _hamiltonian(A, B, C, D, float(gamma))
-    if H is None:
-        return True
-    if H.size == 0:
-        return False
-    return _imag_eigs(H, tol).size > 0
 
 
 def _test_frequencies(lam, count: int = 8):
@@ -307,7 +118,7 @@ def linf_norm(A, B, C, D, dt=None, *, rtol: float = 1e-7, max_iter: int = 60,
     max_iter : int
         Bound on the Hamiltonian iterations (quadratic convergence: a handful suffice).
     tol : float
-        Imaginary-axis tolerance of :func:`has_imaginary_eig`.
+        Imaginary-axis tolerance of :func:`mgrs_design.linsys.has_imaginary_eig`.
 
     Returns
     -------
@@ -322,7 +133,7 @@ def linf_norm(A, B, C, D, dt=None, *, rtol: float = 1e-7, max_iter: int = 60,
     ConvergenceError
         When ``max_iter`` iterations do not reach ``rtol``.
     """
-    A, B, C, D = _as_arrays(A, B, C, D)
+    A, B, C, D = as_arrays((A, B, C, D), name="system")
     discrete = not (dt is None or dt is False or dt == 0)
     if not rtol > 0:
         raise InputError("argument", "rtol", "a positive relative tolerance", rtol)
@@ -330,7 +141,7 @@ def linf_norm(A, B, C, D, dt=None, *, rtol: float = 1e-7, max_iter: int = 60,
         return 0.0, 0.0
     if discrete:
         step = 1.0 if dt is True else float(dt)
-        mapped = _cayley(A, B, C, D)
+        mapped = cayley(A, B, C, D)
         if mapped is None:
             return np.inf, np.pi / step
         A, B, C, D = mapped
@@ -344,9 +155,7 @@ def linf_norm(A, B, C, D, dt=None, *, rtol: float = 1e-7, max_iter: int = 60,
     # exact power-of-two state balancing: the Hamiltonian's conditioning then does not depend
     # on the state units
     sc = balance_states(A, B, C)
-    A = (A * sc[None, :]) / sc[:, None]
-    B = B / sc[:, None]
-    C = C * sc[None, :]
+    A, B, C = scale_states(sc, A, B, C)
     # poles on the imaginary axis: the response is unbounded there (if the mode is
     # controllable and observable; otherwise the singular values stay finite)
     lam = np.linalg.eigvals(A) if n else np.zeros(0)
@@ -381,16 +190,16 @@ def linf_norm(A, B, C, D, dt=None, *, rtol: float = 1e-7, max_iter: int = 60,
         else:
             # Hamiltonian test at a tiny level relative to the data
             probe = _EPS * max(np.linalg.norm(B, 2) * np.linalg.norm(C, 2), _EPS)
-            H = _hamiltonian(A, B, C, D, probe)
-            if H is None or _imag_eigs(H, tol).size == 0:
+            H = hamiltonian(A, B, C, D, probe)
+            if H is None or imaginary_axis_frequencies(H, tol).size == 0:
                 return 0.0, 0.0
             g_lo = probe
     for _ in range(max_iter):
         g = (1.0 + 2.0 * rtol) * g_lo
-        H = _hamiltonian(A, B, C, D, g)
+        H = hamiltonian(A, B, C, D, g)
         if H is None:
             return g_lo, to_out(w_peak)
-        w = _imag_eigs(H, tol)
+        w = imaginary_axis_frequencies(H, tol)
         if w.size == 0:
             return g_lo, to_out(w_peak)
         w = np.sort(w)

@@ -20,11 +20,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 
 from ..errors import AssumptionError
+from ..linsys import balance_states
 
-__all__ = ["Normalized", "normalize", "balance_states", "unnormalize_controller",
+__all__ = ["Normalized", "normalize", "unnormalize_controller",
            "rank_tol_default"]
 
 #: Relative singular-value threshold below which D12 (after unit-column pre-scaling) or D21
@@ -61,37 +61,6 @@ class Normalized:
 def _pow2(x):
     """Nearest power of two (exact scaling factor)."""
     return np.exp2(np.round(np.log2(x)))
-
-
-def balance_states(A, B, C):
-    """Diagonal power-of-two state scaling equalizing row and column norms.
-
-    LAPACK's ``xGEBAL`` (Parlett-Reinsch / Osborne iteration, via
-    ``scipy.linalg.matrix_balance`` without permutation) applied to the square matrix
-    ``[[A, b], [c, 0]]``, where ``b`` holds the row 1-norms of ``B`` and ``c`` the column
-    1-norms of ``C``: each state's row ``[A[i, :], B[i, :]]`` and column ``[A[:, i]; C[:, i]]``
-    are balanced together, as in SLICOT TB01ID. The scaling of the extra index is divided out,
-    so inputs and outputs keep their scale.
-
-    Parameters
-    ----------
-    A, B, C : ndarray
-        State-space matrices.
-
-    Returns
-    -------
-    s : ndarray, shape (n,)
-        The scaling; the balanced system is ``(S^-1 A S, S^-1 B, C S)`` with ``S = diag(s)``.
-    """
-    n = A.shape[0]
-    if n == 0:
-        return np.ones(0)
-    N = np.zeros((n + 1, n + 1))
-    N[:n, :n] = A
-    N[:n, n] = np.abs(B).sum(axis=1) if B.size else 0.0
-    N[n, :n] = np.abs(C).sum(axis=0) if C.size else 0.0
-    _, (scale, _perm) = sla.matrix_balance(N, permute=False, separate=True)
-    return scale[:n] / scale[n]
 
 
 def normalize(A, B1, B2, C1, C2, D11, D12, D21, D22, *, rank_tol: float = rank_tol_default,

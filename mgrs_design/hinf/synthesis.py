@@ -27,12 +27,13 @@ import numpy as np
 
 from ..errors import AssumptionError, CertificationError, ConvergenceError, InputError
 from .assumptions import axis_tol_default, check_assumptions, hautus_tol_default
-from .norm import is_stable, linf_norm
+from ..linsys import PartitionedPlant, is_stable, lft, sigma_max
+from .norm import _test_frequencies, linf_norm
 from .result import HinfResult
 from .riccati import Tolerances, central_controller, parrott_bound, riccati_feasibility
 from .scaling import normalize, rank_tol_default, unnormalize_controller
 
-__all__ = ["synthesize", "hinfsyn", "lft", "lft_arrays", "BACKOFF_DEFAULT"]
+__all__ = ["synthesize", "hinfsyn", "BACKOFF_DEFAULT"]
 
 #: Default relative back-off from the bisection's feasible gamma (0.1 %): the controller is
 #: evaluated at gamma_feasible * (1 + BACKOFF_DEFAULT).
@@ -42,84 +43,6 @@ _EXPAND = 100.0
 #: The root model is used once the bracket, and the two feasible points it extrapolates from,
 #: lie within this relative width above the infeasible end.
 _MODEL_BRACKET = 0.01
-
-
-def lft_arrays(A, B, C, D, Ak, Bk, Ck, Dk, nmeas: int, ncon: int):
-    """Lower LFT ``F_l(P, K)`` with general D22, on arrays.
-
-    ``P = (A, B, C, D)`` with the last ``ncon`` inputs u and the last ``nmeas`` outputs y;
-    ``K = (Ak, Bk, Ck, Dk)`` maps y to u (``u = K y``, positive feedback as in python-control).
-
-    Returns
-    -------
-    Acl, Bcl, Ccl, Dcl : ndarray
-        The closed loop from the remaining inputs w to the remaining outputs z.
-
-    Raises
-    ------
-    CertificationError
-        When the loop is ill posed (``I - Dk D22`` singular).
-    """
-    A = np.atleast_2d(A)
-    n = A.shape[0]
-    m1 = B.shape[1] - ncon
-    p1 = C.shape[0] - nmeas
-    B1, B2 = B[:, :m1], B[:, m1:]
-    C1, C2 = C[:p1, :], C[p1:, :]
-    D11, D12 = D[:p1, :m1], D[:p1, m1:]
-    D21, D22 = D[p1:, :m1], D[p1:, m1:]
-    Bk = np.asarray(Bk, dtype=float)
-    nk = Bk.shape[0] if Bk.ndim == 2 else 0
-    Ak = np.asarray(Ak, dtype=float).reshape(nk, nk)
-    Bk = np.asarray(Bk, dtype=float).reshape(nk, nmeas)
-    Ck = np.asarray(Ck, dtype=float).reshape(ncon, nk)
-    Dk = np.asarray(Dk, dtype=float).reshape(ncon, nmeas)
-    Im = np.eye(ncon)
-    Ip = np.eye(nmeas)
-    try:
-        M = np.linalg.inv(Im - Dk @ D22)
-        N = np.linalg.inv(Ip - D22 @ Dk)
-    except np.linalg.LinAlgError:
-        raise CertificationError("the loop u = K y is ill posed: I - Dk D22 is singular") \
-            from None
-    Acl = np.block([[A + B2 @ M @ Dk @ C2, B2 @ M @ Ck],
-                    [Bk @ N @ C2, Ak + Bk @ N @ D22 @ Ck]])
-    Bcl = np.vstack([B1 + B2 @ M @ Dk @ D21, Bk @ N @ D21])
-    Ccl = np.hstack([C1 + D12 @ M @ Dk @ C2, D12 @ M @ Ck])
-    Dcl = D11 + D12 @ M @ Dk @ D21
-    return Acl, Bcl, Ccl, Dcl
-
-
-def lft(P, K, nmeas: int | None = None, ncon: int | None = None):
-    """Lower LFT ``F_l(P, K)`` for StateSpace objects or ``(A, B, C, D)`` tuples.
-
-    ``nmeas`` and ``ncon`` default to the input and output counts of ``K``. Returns the same
-    kind of object as ``P`` (a StateSpace keeps P's time base).
-    """
-    import control as ct
-
-    def parts(S):
-        if isinstance(S, ct.StateSpace):
-            return S.A, S.B, S.C, S.D
-        A, B, C, D = S
-        return (np.atleast_2d(np.asarray(A, float)), np.asarray(B, float),
-                np.asarray(C, float), np.atleast_2d(np.asarray(D, float)))
-
-    pa = parts(P)
-    ka = parts(K)
-    if nmeas is None:
-        nmeas = ka[3].shape[1]
-    if ncon is None:
-        ncon = ka[3].shape[0]
-    n = pa[0].shape[0]
-    pa = (pa[0].reshape(n, n), pa[1].reshape(n, -1), pa[2].reshape(-1, n), pa[3])
-    nk = ka[0].shape[0] if np.size(ka[0]) else 0
-    ka = (np.asarray(ka[0], float).reshape(nk, nk), np.asarray(ka[1], float).reshape(nk, nmeas),
-          np.asarray(ka[2], float).reshape(ncon, nk), ka[3].reshape(ncon, nmeas))
-    out = lft_arrays(*pa, *ka, nmeas, ncon)
-    if isinstance(P, ct.StateSpace):
-        return ct.ss(*out, P.dt)
-    return out
 
 
 def _check_arrays(A, B, C, D, nmeas, ncon, source="argument"):
@@ -347,7 +270,10 @@ def _design_and_certify(A, B, C, D, nmeas, ncon, nz, args, best, hi, backoff, g_
     # the plant's state normalization never enters the controller: only the u and y maps
     # are undone
     Ak, Bk, Ck, Dk = unnormalize_controller(Ak, Bk, Ck, Dk, nz)
-    Acl, Bcl, Ccl, Dcl = lft_arrays(A, B, C, D, Ak, Bk, Ck, Dk, nmeas, ncon)
+    try:
+        Acl, Bcl, Ccl, Dcl = lft((A, B, C, D), (Ak, Bk, Ck, Dk), n_control=ncon, n_measurement=nmeas)
+    except ValueError as exc:
+        raise CertificationError(f"hinfsyn: {exc}") from None
     # certification on the user's own data
     if not is_stable(Acl):
         lam = np.linalg.eigvals(Acl)
@@ -403,7 +329,6 @@ def _start_gamma(nz, g_lb):
     invariant under state similarity and the u/y normalization, so the bisection visits the
     same gammas whatever the units of the plant.
     """
-    from .norm import _test_frequencies, sigma_max
     lam = np.linalg.eigvals(nz.A) if nz.A.size else np.zeros(0)
     w = _test_frequencies(lam)
     with np.errstate(all="ignore"):
@@ -428,18 +353,21 @@ def _to_statespace(P):
     raise InputError("argument", "P", "a continuous-time control.StateSpace", type(P).__name__)
 
 
-def hinfsyn(P, nmeas: int, ncon: int, *, gamma_max: float | None = None, rtol: float = 1e-4,
+def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *,
+            gamma_max: float | None = None, rtol: float = 1e-4,
             backoff: float = BACKOFF_DEFAULT, max_iter: int = 100, **tolerances) -> HinfResult:
     """Certified H-infinity synthesis for a continuous-time generalized plant.
 
     Parameters
     ----------
-    P : control.StateSpace (or a proper control.TransferFunction)
+    P : PartitionedPlant, control.StateSpace (or a proper control.TransferFunction)
         Generalized plant; the last ``ncon`` inputs are the controls u, the last ``nmeas``
         outputs the measurements y; the controller closes ``u = K y`` (python-control
-        convention, lower LFT).
-    nmeas, ncon : int
-        Numbers of measurements and controls.
+        convention, lower LFT). A :class:`~mgrs_design.linsys.PartitionedPlant` carries its
+        own counts.
+    nmeas, ncon : int, optional
+        Numbers of measurements and controls; required unless ``P`` is a
+        :class:`~mgrs_design.linsys.PartitionedPlant` (then they must agree with it).
     gamma_max : float, optional
         Upper end of the gamma search (default: found by expansion from a finite start).
     rtol : float
@@ -470,6 +398,15 @@ def hinfsyn(P, nmeas: int, ncon: int, *, gamma_max: float | None = None, rtol: f
         The closed loop does not confirm the design.
     """
     import control as ct
+    if isinstance(P, PartitionedPlant):
+        for key, given, own in (("nmeas", nmeas, P.n_measurement), ("ncon", ncon, P.n_control)):
+            if given is not None and given != own:
+                raise InputError("argument", key, f"{own} (the plant's partition)", given)
+        nmeas, ncon = P.n_measurement, P.n_control
+        P = ct.ss(P.A, P.B, P.C, P.D, P.dt)
+    for key, val in (("nmeas", nmeas), ("ncon", ncon)):
+        if val is None:
+            raise InputError("argument", key, "an integer (or a PartitionedPlant)", val)
     P = _to_statespace(P)
     if not (P.dt is None or P.dt == 0):
         raise AssumptionError("input", f"the plant is discrete time (dt={P.dt!r}); hinfsyn "

@@ -5,15 +5,11 @@ from __future__ import annotations
 import numpy as np
 import control as ct
 
+from ..linsys import skew  # Sec. 2: Omega @ v = b x v
+
 __all__ = ["skew", "drag_free_matrices", "drag_free_plant"]
 
 AXES = ("x", "y", "z")
-
-
-def skew(b) -> np.ndarray:
-    """Skew-symmetric form Omega of a 3-vector b (Sec. 2): Omega @ v = b x v."""
-    b1, b2, b3 = np.asarray(b, dtype=float)
-    return np.array([[0.0, -b3, b2], [b3, 0.0, -b1], [-b2, b1, 0.0]])
 
 
 def drag_free_matrices(omega, omega_dot, stiffness, m_inv: float):

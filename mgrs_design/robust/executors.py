@@ -10,14 +10,14 @@ chunk is evaluated by the same pure function with single-threaded BLAS, so ``--j
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import sys
-from typing import Callable, Sequence
 
-import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ..errors import InputError
-from .montecarlo import ClosedLoopFamily, SampleResults, Samples, evaluate
+from .box import Samples
+from .family import ClosedLoopFamily
+from .montecarlo import SampleResults, evaluate
 
 __all__ = ["run_chunks", "chunk_bounds", "single_thread_blas", "EXECUTORS", "CHUNK_SIZE"]
 
@@ -27,47 +27,16 @@ CHUNK_SIZE = 200
 """Samples per work unit (fixed, so results never depend on the split)."""
 
 
-def _openblas_libs():
-    """The OpenBLAS copies loaded in this process (numpy's and scipy's), Linux only."""
-    libs = []
-    try:
-        with open("/proc/self/maps") as fh:
-            paths = sorted({line.split()[-1] for line in fh if "openblas" in line and "/" in line})
-    except OSError:
-        return libs
-    for path in paths:
-        try:
-            lib = ctypes.CDLL(path)
-        except OSError:
-            continue
-        for setter, getter in (("scipy_openblas_set_num_threads64_",
-                                "scipy_openblas_get_num_threads64_"),
-                               ("openblas_set_num_threads", "openblas_get_num_threads")):
-            if hasattr(lib, setter) and hasattr(lib, getter):
-                libs.append((getattr(lib, setter), getattr(lib, getter)))
-                break
-    return libs
-
-
 @contextlib.contextmanager
 def single_thread_blas():
-    """Run the block with one OpenBLAS thread, restoring the previous count afterwards.
+    """Run the block with one BLAS thread (``threadpoolctl``), restoring the count afterwards.
 
     The engine works on many small matrices (about 100 x 100); on a loaded 2-core machine a
     multi-threaded BLAS is an order of magnitude slower there (measured) and two worker
-    processes would oversubscribe the cores. Without OpenBLAS this is a no-op.
+    processes would oversubscribe the cores.
     """
-    libs = _openblas_libs()
-    saved = []
-    for setter, getter in libs:
-        getter.restype = ctypes.c_int
-        saved.append(int(getter()))
-        setter(1)
-    try:
+    with threadpool_limits(limits=1, user_api="blas"):
         yield
-    finally:
-        for (setter, _), n in zip(libs, saved):
-            setter(n)
 
 
 def chunk_bounds(count: int, size: int = CHUNK_SIZE) -> list[tuple[int, int]]:
@@ -97,8 +66,7 @@ def _progress(total: int):
 
 def run_chunks(family: ClosedLoopFamily, samples: Samples, *, executor: str = "local",
                jobs: int = 1, scheduler: str | None = None, chunk_size: int = CHUNK_SIZE,
-               progress: bool = True, options: dict | None = None,
-               submit: Callable | None = None) -> SampleResults:
+               progress: bool = True, options: dict | None = None) -> SampleResults:
     """Evaluate ``samples`` in fixed-size chunks and concatenate the results in order.
 
     Parameters

@@ -39,7 +39,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
-from .montecarlo import ClosedLoopFamily, ParameterBox, _plant_rows, _skew_batch
+from ..linsys import skew
+from .box import ParameterBox
+from .family import ClosedLoopFamily, _plant_rows
 
 __all__ = ["LmiResult", "FractionResult", "SmallGainResult", "lifted_bounds", "lifted_basis",
            "quadratic_stability", "small_gain_certificate", "certify_fraction"]
@@ -56,9 +58,9 @@ def lifted_basis(m_inv: float) -> np.ndarray:
     e = np.eye(3)
     M = np.zeros((N_LIFTED, 3, 6))
     for i in range(3):
-        M[i, :, 3:] = -2.0 * _skew_batch(e[i])             # A22 = -2 Omega
+        M[i, :, 3:] = -2.0 * skew(e[i])             # A22 = -2 Omega
         M[3 + i, :, :3] = np.eye(3) - np.outer(e[i], e[i])  # -Omega^2, the omega_i^2 terms
-        M[9 + i, :, :3] = -_skew_batch(e[i])               # -Omega_dot
+        M[9 + i, :, :3] = -skew(e[i])               # -Omega_dot
         M[12 + i, :, :3] = m_inv * np.outer(e[i], e[i])     # m^-1 K
     for k, (i, j) in enumerate(((0, 1), (0, 2), (1, 2))):
         M[6 + k, :, :3] = -(np.outer(e[i], e[j]) + np.outer(e[j], e[i]))

@@ -20,7 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from .montecarlo import ClosedLoopFamily, ParameterBox, Samples, evaluate
+from ..linsys import finite_or_none
+from .box import ParameterBox, Samples
+from .family import ClosedLoopFamily
+from .montecarlo import evaluate
 
 __all__ = ["WorstCase", "box_corners", "worst_case_search"]
 
@@ -60,16 +63,11 @@ class WorstCase:
     def as_dict(self) -> dict:
         t = self.theta
         return {"omega": t[0:3].tolist(), "omega_dot": t[3:6].tolist(),
-                "stiffness": t[6:9].tolist(), "hinf": _num(self.hinf),
-                "peak_frequency_hz": _num(self.peak_rad_s / (2.0 * np.pi)),
-                "margin": _num(self.margin), "corner_max": _num(self.corner_max),
+                "stiffness": t[6:9].tolist(), "hinf": finite_or_none(self.hinf),
+                "peak_frequency_hz": finite_or_none(self.peak_rad_s / (2.0 * np.pi)),
+                "margin": finite_or_none(self.margin), "corner_max": finite_or_none(self.corner_max),
                 "evaluations": int(self.evaluations), "starts": int(self.starts),
                 "converged": bool(self.converged)}
-
-
-def _num(x):
-    x = float(x)
-    return x if np.isfinite(x) else None
 
 
 def box_corners(box: ParameterBox) -> Samples:

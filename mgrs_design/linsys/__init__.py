@@ -1,0 +1,35 @@
+"""The linear-systems core: pure numerics on state-space arrays.
+
+The ground floor of the package (it imports nothing of mgrs_design but :mod:`mgrs_design.errors`):
+array checking, the lower LFT and the plain feedback loop, frequency responses and grids,
+power-of-two state balancing, the Hamiltonian and its imaginary-axis test, stability, peaks
+and level crossings over frequency, structural reduction, and the partitioned generalized-plant
+type. Every layer above uses these instead of its own copy.
+
+Examples
+--------
+>>> from mgrs_design.linsys import is_stable, lft
+>>> is_stable([[-1.0, 0.0], [0.0, -2.0]])
+True
+"""
+
+from .arrays import as_arrays, finite_or_none, sample_time, skew
+from .balance import balance_states, scale_states
+from .freq import (FrequencyEvaluator, dedupe_frequencies, freqresp, freqresp_arrays,
+                   frequency_grid, sigma, sigma_max, system_scales_rad)
+from .hamiltonian import (cayley, hamiltonian, has_imaginary_eig, imag_axis_tol_default,
+                          imaginary_axis_frequencies)
+from .lft import LoopArrays, closed_loop_arrays, lft
+from .partitioned import PartitionedPlant
+from .peaks import crossing_hz, local_peak, peak_gain
+from .structure import structural_block
+from .stability import is_stable, spectral_abscissa
+
+__all__ = [
+    "as_arrays", "finite_or_none", "skew", "sample_time", "balance_states", "scale_states",
+    "FrequencyEvaluator", "freqresp", "freqresp_arrays", "sigma", "sigma_max", "frequency_grid",
+    "dedupe_frequencies", "system_scales_rad", "hamiltonian", "imaginary_axis_frequencies",
+    "has_imaginary_eig", "cayley", "imag_axis_tol_default", "lft", "closed_loop_arrays",
+    "LoopArrays", "PartitionedPlant", "is_stable", "spectral_abscissa", "crossing_hz",
+    "local_peak", "peak_gain", "structural_block",
+]

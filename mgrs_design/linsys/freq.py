@@ -1,0 +1,316 @@
+"""Frequency responses: one evaluator of ``C (s I - A)^-1 B + D`` and the frequency grids.
+
+:class:`FrequencyEvaluator` factors a system once (balancing, then modal form when it is well
+conditioned, else Hessenberg form) and evaluates it on grids in Hz; :func:`freqresp_arrays`
+evaluates at arbitrary complex points (rad/s, or ``z`` on the unit circle) through the same
+batched Hessenberg solve. Both give ``inf`` entries at a point exactly on a pole.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+import scipy.linalg as sla
+
+from .arrays import as_arrays
+from .balance import balance_states
+
+__all__ = ["FrequencyEvaluator", "freqresp", "sigma", "freqresp_arrays", "sigma_max",
+           "frequency_grid", "dedupe_frequencies", "system_scales_rad"]
+
+_EPS = np.finfo(float).eps
+
+
+def _resolvent_solve(H, Bt, Ct, s, out, chunk):
+    """``out[k] += Ct (s_k I - H)^-1 Bt`` in batched LAPACK LU solves of ``chunk`` points;
+    a point exactly on a pole gives ``inf``."""
+    n = H.shape[0]
+    eye = np.eye(n)
+    for lo in range(0, s.size, chunk):
+        sl = slice(lo, lo + chunk)
+        M = s[sl, None, None] * eye[None] - H[None]
+        rhs = np.broadcast_to(Bt, (M.shape[0],) + Bt.shape)
+        try:
+            X = np.linalg.solve(M, rhs)
+            out[sl] += Ct @ X
+        except np.linalg.LinAlgError:        # a point exactly on a pole: one by one
+            for k in range(M.shape[0]):
+                try:
+                    out[lo + k] += Ct @ np.linalg.solve(M[k], Bt)
+                except np.linalg.LinAlgError:
+                    out[lo + k] = np.inf
+
+
+def freqresp_arrays(A, B, C, D, s, *, hess=None, transform: str = "hessenberg",
+                    chunk: int = 64):
+    """Frequency response ``C (s I - A)^-1 B + D`` at the complex points ``s``.
+
+    Parameters
+    ----------
+    A, B, C, D : array_like
+        State-space matrices.
+    s : array_like of complex
+        Evaluation points (``j w`` in continuous time, ``exp(j w dt)`` in discrete time).
+    hess : tuple, optional
+        A precomputed ``scipy.linalg.hessenberg(A, calc_q=True)``.
+    transform : {"hessenberg", "none"}
+        Reduce ``A`` to Hessenberg form once (the default), or solve with ``A`` as given.
+    chunk : int
+        Points per batched solve (bounds memory).
+
+    Returns
+    -------
+    ndarray, shape (len(s), p, m)
+        Complex; ``inf`` entries at a point on a pole.
+
+    Examples
+    --------
+    >>> G = freqresp_arrays([[-1.0]], [[1.0]], [[1.0]], [[0.0]], [1j])
+    >>> complex(np.round(G[0, 0, 0], 12))
+    (0.5-0.5j)
+    """
+    A, B, C, D = as_arrays((A, B, C, D), name="system")
+    s = np.atleast_1d(np.asarray(s, dtype=complex))
+    n = A.shape[0]
+    out = np.empty((s.size,) + D.shape, dtype=complex)
+    out[:] = D
+    if n == 0:
+        return out
+    if transform == "hessenberg":
+        H, Q = sla.hessenberg(A, calc_q=True) if hess is None else hess
+        Bt, Ct = Q.T @ B, C @ Q
+    elif transform == "none":
+        H, Bt, Ct = A, B, C
+    else:
+        raise ValueError(f"transform must be 'hessenberg' or 'none', found {transform!r}")
+    _resolvent_solve(H, Bt, Ct, s, out, int(chunk))
+    return out
+
+
+def _largest_sv(G) -> np.ndarray:
+    """Largest singular value of each ``G[k]``; ``inf`` where ``G[k]`` is not finite."""
+    res = np.full(G.shape[0], np.inf)
+    fin = np.all(np.isfinite(G), axis=(1, 2))
+    if G.shape[1] and G.shape[2]:
+        if np.any(fin):
+            res[fin] = np.linalg.svd(G[fin], compute_uv=False)[:, 0]
+    else:
+        res[fin] = 0.0
+    return res
+
+
+def sigma_max(A, B, C, D, w=None, *, points=None, hess=None, transform: str = "hessenberg"):
+    """Largest singular value of ``G`` at the real frequencies ``w`` (rad/s, ``G(j w)``) or
+    at the complex ``points`` (see :func:`freqresp_arrays`)."""
+    if (w is None) == (points is None):
+        raise ValueError("sigma_max: give exactly one of w (rad/s) and points (complex)")
+    s = 1j * np.asarray(w, dtype=float) if points is None else points
+    return _largest_sv(freqresp_arrays(A, B, C, D, s, hess=hess, transform=transform))
+
+
+class FrequencyEvaluator:
+    """Evaluate ``C (j w I - A)^-1 B + D`` at many frequencies after one factorization.
+
+    The state is balanced once (``scipy.linalg.matrix_balance``), then diagonalized when the
+    eigenvector matrix is well conditioned (``cond(V) * eps <= rtol``): each frequency costs
+    ``O(n p m)``, vectorized over the grid. Its error is about ``cond(V) * eps`` times the
+    sum of the modal terms, i.e. small relative to the *peak* gain, not necessarily relative
+    to a value many decades below it (on the pitch loop's T, 3e-4 relative where |T| ~ 1e-15,
+    7e-12 relative to the peak). Otherwise (defective or nearly defective ``A``, such as a
+    double integrator or the three identical drag-free axes) the balanced system is reduced
+    to Hessenberg form once and ``(j w I - H) X = B_h`` is solved for the whole grid in
+    batched LAPACK LU calls (backward stable at each frequency).
+
+    On the 58-state drag-free ``F_l(P, K)`` the batched path agrees with iterative refinement
+    to 2e-9 where ``control.frequency_response`` (SLICOT TB05AD) is off by 1e-3 (at 67 uHz,
+    ``cond(j w I - A) = 3e17``); it is about 3x slower than TB05AD there (0.6 s for 2000
+    frequencies).
+
+    Parameters
+    ----------
+    sys : StateSpace, TransferFunction or (A, B, C, D)
+    rtol : float, optional
+        Relative accuracy (relative to the peak gain) asked of the eigen-decomposition path
+        (dimensionless); it decides which path is used; 0 forces the Hessenberg path.
+        Default ``1e-8``.
+    chunk : int, optional
+        Frequencies per batched solve on the Hessenberg path (bounds memory). Default 512.
+    """
+
+    def __init__(self, sys, *, rtol: float = 1e-8, chunk: int = 512):
+        A, B, C, D = as_arrays(sys, name="sys", continuous=True)
+        self.n, self.m, self.p = A.shape[0], B.shape[1], C.shape[0]
+        self.A, self.B, self.C, self.D = A, B, C, D
+        self.chunk = int(chunk)
+        self.poles = np.zeros(0, dtype=complex)
+        self.method = "static"
+        if self.n == 0:
+            return
+        scale = balance_states(A)
+        Ab = A * scale[None, :] / scale[:, None]
+        Bb = B / scale[:, None]
+        Cb = C * scale[None, :]
+        lam, V = sla.eig(Ab)
+        self.poles = lam
+        cond = np.linalg.cond(V) if np.all(np.isfinite(V)) else np.inf
+        if np.isfinite(cond) and cond * _EPS <= rtol:
+            self.method = "eig"
+            self._lam = lam
+            self._Bt = np.linalg.solve(V, Bb.astype(complex))
+            self._Ct = Cb @ V
+        else:
+            self.method = "hessenberg"
+            H, Q = sla.hessenberg(Ab, calc_q=True)
+            self._H = H
+            self._Bt = Q.T @ Bb
+            self._Ct = Cb @ Q
+
+    def __call__(self, freqs_hz) -> np.ndarray:
+        """Frequency response, shape ``(K, p, m)`` complex, at ``freqs_hz`` (Hz, shape (K,)).
+
+        A frequency that hits a pole on the imaginary axis gives ``inf`` entries.
+        """
+        f = np.atleast_1d(np.asarray(freqs_hz, dtype=float))
+        s = 2j * np.pi * f
+        out = np.empty((f.size, self.p, self.m), dtype=complex)
+        out[:] = self.D[None, :, :]
+        if self.n == 0 or f.size == 0:
+            return out
+        if self.method == "eig":
+            with np.errstate(divide="ignore", invalid="ignore"):
+                r = 1.0 / (s[:, None] - self._lam[None, :])          # (K, n)
+                hit = ~np.isfinite(r)
+                r[hit] = 0.0
+                out += np.einsum("pn,kn,nm->kpm", self._Ct, r, self._Bt)
+            bad = np.any(hit, axis=1)
+            out[bad] = np.inf
+            return out
+        _resolvent_solve(self._H, self._Bt, self._Ct, s, out, self.chunk)
+        return out
+
+    def sigma(self, freqs_hz) -> np.ndarray:
+        """Singular values, shape ``(K, min(p, m))``, descending, at ``freqs_hz`` (Hz)."""
+        G = self(freqs_hz)
+        sv = np.empty((G.shape[0], min(self.p, self.m)))
+        ok = np.all(np.isfinite(G), axis=(1, 2))
+        if np.any(ok):
+            sv[ok] = np.linalg.svd(G[ok], compute_uv=False)
+        sv[~ok] = np.inf
+        return sv
+
+    def sigma_max(self, freqs_hz) -> np.ndarray:
+        """Largest singular value at each frequency, shape ``(K,)``."""
+        return self.sigma(freqs_hz)[:, 0] if min(self.p, self.m) else np.zeros(np.size(freqs_hz))
+
+
+def freqresp(sys, freqs_hz, **kw) -> np.ndarray:
+    """Complex frequency response, shape ``(K, p, m)``; see :class:`FrequencyEvaluator`."""
+    return FrequencyEvaluator(sys, **kw)(freqs_hz)
+
+
+def sigma(sys, freqs_hz, **kw) -> np.ndarray:
+    """Singular values of ``sys(j 2 pi f)`` over a grid.
+
+    Parameters
+    ----------
+    sys : StateSpace, TransferFunction or (A, B, C, D)
+    freqs_hz : array_like, shape (K,)
+        Frequencies in Hz.
+    **kw
+        ``rtol``, ``chunk`` of :class:`FrequencyEvaluator`.
+
+    Returns
+    -------
+    ndarray, shape (K, min(p, m))
+        Singular values in descending order at each frequency.
+    """
+    return FrequencyEvaluator(sys, **kw).sigma(freqs_hz)
+
+
+def system_scales_rad(*systems) -> list[float]:
+    """Characteristic angular frequencies of some systems: their nonzero pole magnitudes and,
+    for a system without any nonzero pole, the Markov scales ``||C A^(k-1) B||^(1/k)``."""
+    scales: list[float] = []
+    for sys in systems:
+        if sys is None:
+            continue
+        A, B, C, D = as_arrays(sys)
+        if A.shape[0] == 0:
+            continue
+        sc = balance_states(A)
+        Ab = A * sc[None, :] / sc[:, None]
+        lam = np.linalg.eigvals(Ab)
+        mag = np.abs(lam)
+        ref = max(float(np.max(mag)), float(np.linalg.norm(Ab, 1))) if mag.size else 0.0
+        nz = mag[mag > ref * A.shape[0] * _EPS] if ref > 0 else mag[:0]
+        if nz.size:
+            scales.extend(float(v) for v in nz)
+            continue
+        Bb, Cb = B / sc[:, None], C * sc[None, :]     # nilpotent A: G = D + sum M_k / s^k
+        Mk = Bb
+        for k in range(1, A.shape[0] + 1):
+            g = np.linalg.norm(Cb @ Mk, 2)
+            if g > 0:
+                scales.append(float(g ** (1.0 / k)))
+            Mk = Ab @ Mk
+    return scales
+
+
+def frequency_grid(*systems, extra_hz: Sequence[float] = (), points_per_decade: int = 100,
+                   margin_decades: float = 2.0) -> np.ndarray:
+    """A logarithmic grid in Hz covering the dynamics of ``systems``.
+
+    The grid spans every characteristic frequency (pole magnitudes, see
+    :func:`system_scales_rad`, and ``extra_hz``) with ``margin_decades`` on each side, and
+    also contains the pole magnitudes and the imaginary parts of lightly damped poles
+    themselves, so that resonance peaks are sampled where they are.
+
+    Parameters
+    ----------
+    *systems : StateSpace or (A, B, C, D)
+    extra_hz : sequence of float
+        Frequencies that must be covered (e.g. the science band).
+    points_per_decade : int
+    margin_decades : float
+
+    Returns
+    -------
+    ndarray
+        Sorted, unique, strictly positive frequencies in Hz.
+    """
+    scales_hz = [w / (2 * np.pi) for w in system_scales_rad(*systems)]
+    scales_hz += [float(f) for f in extra_hz if f > 0 and math.isfinite(f)]
+    if not scales_hz:
+        raise ValueError("frequency_grid: expected a system with dynamics or extra_hz, found none")
+    lo = math.log10(min(scales_hz)) - margin_decades
+    hi = math.log10(max(scales_hz)) + margin_decades
+    npts = max(int(math.ceil((hi - lo) * points_per_decade)) + 1, 2)
+    grid = [np.logspace(lo, hi, npts)]
+    for sys in systems:
+        if sys is None:
+            continue
+        A = as_arrays(sys)[0]
+        if A.shape[0]:
+            lam = np.linalg.eigvals(A)
+            cand = np.concatenate([np.abs(lam), np.abs(lam.imag)]) / (2 * np.pi)
+            grid.append(cand[(cand >= 10 ** lo) & (cand <= 10 ** hi)])
+    return dedupe_frequencies(np.concatenate(grid))
+
+
+def dedupe_frequencies(f: np.ndarray) -> np.ndarray:
+    """Sorted positive frequencies, dropping points closer than sqrt(eps) (relative) to the
+    previous one, so that every grid interval brackets something."""
+    f = np.unique(np.asarray(f, dtype=float))
+    f = f[f > 0]
+    if f.size < 2:
+        return f
+    keep = np.ones(f.size, dtype=bool)
+    last = f[0]
+    for i in range(1, f.size):
+        if f[i] - last <= math.sqrt(_EPS) * f[i]:
+            keep[i] = False
+        else:
+            last = f[i]
+    return f[keep]

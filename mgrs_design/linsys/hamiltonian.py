@@ -1,0 +1,117 @@
+"""The Hamiltonian of a state-space system and the imaginary-axis eigenvalue test.
+
+For ``gamma > sigma_max(D)`` the Hamiltonian ``H(gamma)`` has an eigenvalue ``j w`` exactly
+when ``gamma`` is a singular value of ``G(j w)`` (Boyd, Balakrishnan and Kabamba 1989,
+Theorem 1). Discrete-time systems are mapped to continuous time by the bilinear (Cayley)
+transform ``s = (z - 1) / (z + 1)``, which maps the unit circle onto the imaginary axis and
+so preserves the L-infinity norm.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+
+from .arrays import as_arrays
+
+__all__ = ["hamiltonian", "imaginary_axis_frequencies", "has_imaginary_eig", "cayley",
+           "imag_axis_tol_default"]
+
+#: Default relative distance, in units of the Hamiltonian's norm times sqrt(machine epsilon),
+#: below which an eigenvalue counts as lying on the imaginary axis. Eigenvalues of a
+#: Hamiltonian near a tangency are accurate to about sqrt(eps) * ||H|| only, so the test is
+#: generous: a false "on the axis" only costs an extra frequency evaluation, a missed one
+#: would under-estimate the norm.
+imag_axis_tol_default = 10.0
+
+_EPS = np.finfo(float).eps
+
+
+def cayley(A, B, C, D):
+    """Bilinear map of a discrete system to a continuous one with the same L-inf norm."""
+    n = A.shape[0]
+    Ap = A + np.eye(n)
+    lu = sla.lu_factor(Ap)
+    rc = 1.0 / max(np.linalg.cond(Ap, 1), 1.0)
+    if rc < _EPS * 10:
+        # eigenvalue at z = -1: a pole on the unit circle at the Nyquist frequency
+        return None
+    Ac = sla.lu_solve(lu, A - np.eye(n))
+    Bc = np.sqrt(2.0) * sla.lu_solve(lu, B)
+    Cc = np.sqrt(2.0) * sla.lu_solve(lu, C.T, trans=1).T
+    Dc = D - C @ sla.lu_solve(lu, B)
+    return Ac, Bc, Cc, Dc
+
+
+def hamiltonian(A, B, C, D, gamma):
+    """Hamiltonian whose imaginary eigenvalues j w mark sigma_i(G(j w)) = gamma.
+
+    Boyd, Balakrishnan and Kabamba (1989), eq. (5), with R = D^T D - g^2 I, S = D D^T - g^2 I.
+    Returns ``None`` when gamma <= sigma_max(D) (then R is singular or indefinite).
+    """
+    m = B.shape[1]
+    p = C.shape[0]
+    g2 = gamma * gamma
+    R = D.T @ D - g2 * np.eye(m)
+    S = D @ D.T - g2 * np.eye(p)
+    try:
+        cR = sla.cho_factor(-R)
+        cS = sla.cho_factor(-S)
+    except np.linalg.LinAlgError:
+        return None
+    # R^-1 = -(-R)^-1
+    RinvDtC = -sla.cho_solve(cR, D.T @ C)
+    RinvBt = -sla.cho_solve(cR, B.T)
+    SinvC = -sla.cho_solve(cS, C)
+    F = A - B @ RinvDtC
+    H = np.block([[F, -gamma * (B @ RinvBt)],
+                  [gamma * (C.T @ SinvC), -F.T]])
+    return H
+
+
+def imaginary_axis_frequencies(H, tol: float = imag_axis_tol_default):
+    """Non-negative imaginary parts of the eigenvalues of H within the axis tolerance."""
+    lam = np.linalg.eigvals(H)
+    scale = np.linalg.norm(H, 1)
+    thr = tol * np.sqrt(_EPS) * scale
+    sel = np.abs(lam.real) <= thr
+    return np.unique(np.abs(lam[sel].imag))
+
+
+def has_imaginary_eig(A, B, C, D, gamma, dt=None, *, tol: float = imag_axis_tol_default) -> bool:
+    """Whether ``gamma`` is a singular value of the frequency response at some frequency.
+
+    Hamiltonian test of Boyd, Balakrishnan and Kabamba (1989): for ``gamma > sigma_max(D)``,
+    the Hamiltonian ``H(gamma)`` has an eigenvalue on the imaginary axis iff some singular
+    value of ``G(jw)`` equals ``gamma``. For a system without imaginary-axis poles this is
+    ``False`` exactly when ``gamma`` exceeds the L-infinity norm, or lies between two
+    singular-value curves' ranges without touching any.
+
+    Parameters
+    ----------
+    A, B, C, D : array_like
+        State-space matrices.
+    gamma : float
+        Level to test (> 0).
+    dt : float or None
+        Sampling time; discrete systems go through the bilinear map.
+    tol : float
+        An eigenvalue counts as imaginary when ``|Re| <= tol * sqrt(eps) * ||H||_1``.
+
+    Returns
+    -------
+    bool
+        ``True`` also when ``gamma <= sigma_max(D)`` (the level is met at infinity).
+    """
+    A, B, C, D = as_arrays((A, B, C, D), name="system")
+    if not (dt is None or dt is False or dt == 0):
+        mapped = cayley(A, B, C, D)
+        if mapped is None:
+            return True
+        A, B, C, D = mapped
+    H = hamiltonian(A, B, C, D, float(gamma))
+    if H is None:
+        return True
+    if H.size == 0:
+        return False
+    return imaginary_axis_frequencies(H, tol).size > 0
