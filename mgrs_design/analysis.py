@@ -249,12 +249,8 @@ def rate_transfer(G_eff, K, G, Wd, Wn, *, freqs_hz=None, rtol: float = 1e-9,
         Disturbance and noise weights.
     freqs_hz : array_like, optional
         Search grid (Hz).
-    rtol : float
-        Relative tolerance of the local maximization.
-    max_iter : int
-        Bound on the local maximization; :class:`ConvergenceError` beyond.
-    eval_rtol : float
-        ``rtol`` of :class:`FrequencyEvaluator`.
+    rtol, max_iter, eval_rtol
+        The peak search's tolerances, as in :func:`mgrs_design.linsys.peak_gain`.
 
     Returns
     -------

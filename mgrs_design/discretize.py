@@ -71,14 +71,8 @@ def zoh(A, B, C, D, dt):
     """Zero-order-hold discretization: ``Ad = e^{A dt}``, ``Bd = int_0^dt e^{A s} ds B``.
 
     Both come from one matrix exponential of ``[[A, B], [0, 0]] dt`` (Van Loan 1978), so ``A``
-    may be singular (integrators). ``Cd = C``, ``Dd = D``.
-
-    Parameters
-    ----------
-    A, B, C, D : array_like
-        Continuous-time realization.
-    dt : float
-        Sample time [s].
+    may be singular (integrators). ``Cd = C``, ``Dd = D``. Parameters ``A, B, C, D`` (the
+    continuous-time realization) and ``dt`` (sample time, s) as in :func:`tustin`.
 
     Returns
     -------

@@ -122,8 +122,22 @@ def test_sample_stream_does_not_depend_on_count_or_chunks(setup):
 
 @pytest.mark.parametrize("count", [0, -3, 2.5, True])
 def test_sample_count_must_be_positive_integer(setup, count):
-    with pytest.raises(InputError, match="--samples"):
+    with pytest.raises(ValueError, match="^count: expected a positive integer"):
         rb.draw_samples(setup[3], count, 0)
+
+
+@pytest.mark.parametrize("seed", [-1, 1.5, True])
+def test_seed_must_be_a_non_negative_integer(setup, seed):
+    with pytest.raises(ValueError, match="^seed: expected a non-negative integer"):
+        rb.draw_samples(setup[3], 3, seed)
+
+
+@pytest.mark.parametrize("kw, name", [({"executor": "ray"}, "executor"), ({"jobs": 0}, "jobs"),
+                                      ({"executor": "dask"}, "scheduler")])
+def test_run_chunks_refuses_bad_options_by_parameter_name(setup, kw, name):
+    smp = rb.draw_samples(setup[3], 2, 0)
+    with pytest.raises(ValueError, match=f"^{name}: expected"):
+        run_chunks(setup[2], smp, progress=False, **kw)
 
 
 def test_inverted_stiffness_range_is_refused():

@@ -123,7 +123,7 @@ class Samples:
 
 def _check_count(count) -> int:
     if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
-        raise InputError("argument", "--samples", "a positive integer number of samples", count)
+        raise ValueError(f"count: expected a positive integer number of samples, found {count!r}")
     return int(count)
 
 
@@ -135,7 +135,7 @@ def draw_samples(box: ParameterBox, count: int, seed: int) -> Samples:
     """
     count = _check_count(count)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise InputError("argument", "--seed", "a non-negative integer seed", seed)
+        raise ValueError(f"seed: expected a non-negative integer, found {seed!r}")
     rng = np.random.default_rng(int(seed))
     u = rng.random((count, 9))
     lo, hi = box.lower, box.upper

@@ -93,12 +93,12 @@ def run_chunks(family: ClosedLoopFamily, samples: Samples, *, executor: str = "l
     """
     options = dict(options or {})
     if executor not in EXECUTORS:
-        raise InputError("argument", "--executor", f"one of {list(EXECUTORS)}", executor)
+        raise ValueError(f"executor: expected one of {list(EXECUTORS)}, found {executor!r}")
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise InputError("argument", "--jobs", "a positive integer", jobs)
+        raise ValueError(f"jobs: expected a positive integer, found {jobs!r}")
     if executor == "dask" and scheduler is None:
-        raise InputError("argument", "--scheduler", "a Dask scheduler address with "
-                         "--executor dask", None)
+        raise ValueError("scheduler: expected a Dask scheduler address with executor='dask', "
+                         "found None")
     bounds = chunk_bounds(len(samples), chunk_size)
     parts: list[SampleResults | None] = [None] * len(bounds)
     bar = _progress(len(samples)) if progress else contextlib.nullcontext()
