@@ -26,13 +26,13 @@ from typing import Any
 import numpy as np
 import control as ct
 
-from .linsys import (FrequencyEvaluator, PartitionedPlant, as_arrays, closed_loop_arrays, crossing_hz,
-                     dedupe_frequencies, finite_or_none, frequency_grid, is_stable, lft,
-                     local_peak, peak_gain, structural_block)
+from .linsys import (FrequencyEvaluator, as_arrays, closed_loop_arrays, crossing_hz,
+                     dedupe_frequencies, finite_or_none, frequency_grid, is_stable, local_peak,
+                     peak_gain)
 
 __all__ = [
     "sensitivities", "s_bandwidth_hz", "t_bandwidth_hz", "disturbance_lower_bound_hz",
-    "RateTransfer", "rate_transfer", "rate_transfer_from_plant", "loop_metrics",
+    "RateTransfer", "rate_transfer", "loop_metrics",
 ]
 
 
@@ -174,50 +174,6 @@ def _rate_result(bracket, n_d: int, n_n: int, f, rtol: float, max_iter: int) -> 
     return RateTransfer(float(value), float(fpk), n_d, n_n, bracket)
 
 
-def rate_transfer_from_plant(P, K, *, freqs_hz=None, rtol: float = 1e-9, max_iter: int = 200,
-                             eval_rtol: float = 1e-8) -> RateTransfer:
-    """:func:`rate_transfer` from a generalized plant (eq. 28) and its controller.
-
-    ``P`` has inputs ``[d, n, u]`` and outputs ``[z, y]`` (the
-    :mod:`mgrs_design.interconnect` order); the counts come from a
-    :class:`~mgrs_design.linsys.PartitionedPlant`, else from ``K`` (``u``: its outputs,
-    ``y`` and ``n``: its inputs) and the measured output is ``y = y_true + W_n n``. The
-    closed loop from ``[d, n]`` to ``y`` is realized with the plant states *inside* the loop,
-    so every pole is a closed-loop pole and the open-loop modes of ``G`` cancel exactly;
-    ``y_true = y - W_n n`` subtracts the noise weight (the structurally reduced block
-    ``P[y, n]``) frequency by frequency. Norm and peak as in :func:`rate_transfer`.
-    """
-    Ka = as_arrays(K, name="K")
-    if isinstance(P, PartitionedPlant):
-        nu, ny = P.n_control, P.n_measurement
-        if Ka[3].shape != (nu, ny):
-            raise ValueError(f"K: expected {nu} outputs x {ny} inputs for the plant's "
-                             f"partition, found {Ka[3].shape[0]} x {Ka[3].shape[1]}")
-        P = P.abcd()
-    else:
-        nu, ny = Ka[3].shape
-    A, B, C, D = as_arrays(P, name="P")
-    nw = B.shape[1] - nu
-    n_d = nw - ny
-    if n_d < 1:
-        raise ValueError(f"rate_transfer_from_plant: P has {B.shape[1]} inputs, expected "
-                         f"[d, n ({ny}), u ({nu})]")
-    rows = list(range(C.shape[0] - ny, C.shape[0]))
-    Py = structural_block((A, B, C, D), rows + rows, list(range(B.shape[1])))
-    cl = FrequencyEvaluator(lft(Py, Ka, n_control=nu, n_measurement=ny), rtol=eval_rtol)
-    evWn = FrequencyEvaluator(structural_block((A, B, C, D), rows, range(n_d, nw)),
-                              rtol=eval_rtol)
-
-    def bracket(f):
-        H = cl(f)
-        H[:, :, n_d:] -= evWn(f)
-        return H
-
-    if freqs_hz is None:
-        freqs_hz = frequency_grid(cl, evWn)
-    return _rate_result(bracket, n_d, ny, freqs_hz, rtol, max_iter)
-
-
 def rate_transfer(G_eff, K, G, Wd, Wn, *, freqs_hz=None, rtol: float = 1e-9,
                   max_iter: int = 200, eval_rtol: float = 1e-8) -> RateTransfer:
     """The attitude rate transfer of Sec. 6.3 and its H-infinity norm.
@@ -236,8 +192,10 @@ def rate_transfer(G_eff, K, G, Wd, Wn, *, freqs_hz=None, rtol: float = 1e-9,
     of a huge ``G`` and a tiny ``S_o`` loses digits) refined by local maximization in
     log-frequency: a value attained at ``peak_hz``, a certified lower bound of the supremum,
     equal to it when the grid resolves the peak. (Stability of the loop is the caller's
-    check, e.g. ``loop_metrics["stable"]``.) When the generalized plant is at hand,
-    :func:`rate_transfer_from_plant` is preferable: it keeps ``G``'s modes inside the loop.
+    check, e.g. ``loop_metrics["stable"]``.) The design pipeline and the figures form N_rate
+    as ``F_l(P_rate, K)`` (:func:`mgrs_design.interconnect.rate_generalized_plant`, the rate
+    states inside the loop); this pointwise product of open-loop factors is the independent
+    cross-check of that closure (``tests/test_design.py``, ``tests/test_analysis_figures.py``).
 
     Parameters
     ----------
@@ -291,7 +249,7 @@ def _band_max(ev: FrequencyEvaluator, band_hz, points_per_decade: int) -> float:
 
 
 def loop_metrics(G_eff, K, *, Wp, Wd, Wn, band_hz, rate: bool = False, G=None, N=None,
-                 P=None, freqs_hz=None, points_per_decade: int = 200,
+                 freqs_hz=None, points_per_decade: int = 200,
                  rtol: float = 1e-9) -> dict:
     """The analysis figures of one loop, as a JSON-ready dict of plain floats.
 
@@ -312,10 +270,6 @@ def loop_metrics(G_eff, K, *, Wp, Wd, Wn, band_hz, rate: bool = False, G=None, N
         ``G_eff``.
     N : StateSpace, optional
         Closed-loop ``F_l(P, K)``; adds its peak and peak frequency.
-    P : StateSpace, optional
-        The generalized plant (inputs ``[d, n, u]``, outputs ``[z, y]``). When given, the rate
-        transfer comes from :func:`rate_transfer_from_plant` (recommended for plants with
-        undamped modes, such as the attitude plants of eq. 25).
     freqs_hz : array_like, optional
         Analysis grid; default :func:`frequency_grid` of every system, band included.
     points_per_decade : int
@@ -361,8 +315,7 @@ def loop_metrics(G_eff, K, *, Wp, Wd, Wn, band_hz, rate: bool = False, G=None, N
                                     points_per_decade=points_per_decade)
         else:
             S_grid = user_grid
-        rt = (rate_transfer_from_plant(P, K, freqs_hz=S_grid, rtol=rtol) if P is not None
-              else rate_transfer(G_eff, K, G, Wd, Wn, freqs_hz=S_grid, rtol=rtol))
+        rt = rate_transfer(G_eff, K, G, Wd, Wn, freqs_hz=S_grid, rtol=rtol)
         out["rate_norm"], out["rate_peak_hz"] = float(rt.norm), finite_or_none(rt.peak_hz)
     if N is not None:
         nv, nf = peak_gain(N, np.union1d(freqs_hz, frequency_grid(N)), rtol=rtol)

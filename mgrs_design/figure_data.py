@@ -2,7 +2,8 @@
 
 ``G_eff = P[y, u]``, ``G W_d = P[y, d]``, ``W_n = P[y, n]``, ``W_p G W_d = P[z_e, d]`` (the
 structurally reduced blocks of the generalized plant), then the sensitivities, their singular
-values, the bandwidths, the Sec. 6.2 lower bound and (attitude) ``N_rate`` of Sec. 6.3. Pure
+values, the bandwidths, the Sec. 6.2 lower bound and (attitude) ``N_rate = F_l(P_rate, K)`` of
+Sec. 6.3 (the one way the package forms N_rate, as the design pipeline does). Pure
 numerics; the panels are drawn by :mod:`mgrs_design.commands.figures` and :mod:`mgrs_design.plots`.
 """
 
@@ -13,11 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 import control as ct
 
-from .analysis import (disturbance_lower_bound_hz, rate_transfer_from_plant, s_bandwidth_hz,
-                       sensitivities, t_bandwidth_hz)
+from .analysis import disturbance_lower_bound_hz, s_bandwidth_hz, sensitivities, t_bandwidth_hz
 from .errors import ArtifactError
 from .interconnect import signal_names
-from .linsys import frequency_grid, sigma, structural_block
+from .linsys import frequency_grid, lft, peak_gain, sigma, structural_block
 
 __all__ = ["LoopData", "loop_data"]
 
@@ -40,7 +40,8 @@ class LoopData:
 
 
 def loop_data(loop: str, P: ct.StateSpace, K: ct.StateSpace, *, plant_inputs, plant_outputs,
-              band_hz, points_per_decade: int = 100) -> LoopData:
+              band_hz, rate_plant: ct.StateSpace | None = None,
+              points_per_decade: int = 100) -> LoopData:
     """Sensitivities, bandwidths, the lower bound and (attitude) N_rate from ``P`` and ``K``.
 
     Parameters
@@ -54,6 +55,10 @@ def loop_data(loop: str, P: ct.StateSpace, K: ct.StateSpace, *, plant_inputs, pl
     plant_inputs, plant_outputs : sequence of str
         Signal names of ``P`` (from the artifact).
     band_hz : (float, float)
+    rate_plant : StateSpace, optional
+        Attitude loops: :func:`mgrs_design.interconnect.rate_generalized_plant` of the same
+        mission and weights; ``N_rate = F_l(P_rate, K)`` (Sec. 6.3) is then drawn, closed the
+        way the design pipeline closes it for the stored ``rate_norm``.
     points_per_decade : int
         Density of the plotted grid.
     """
@@ -82,12 +87,15 @@ def loop_data(loop: str, P: ct.StateSpace, K: ct.StateSpace, *, plant_inputs, pl
     S_o, T_o, S_I = sensitivities(G_eff, K)
     f = frequency_grid(S_o, WpGWd, extra_hz=tuple(band_hz), points_per_decade=points_per_decade,
                           margin_decades=1.0)
-    rate = loop != "drag_free"
-    rt = rate_transfer_from_plant(P, K, freqs_hz=f) if rate else None
+    sv_rate = rate_norm = None
+    if rate_plant is not None:
+        N_rate = lft(rate_plant, K, n_control=len(i_u), n_measurement=ny)
+        sv_rate = sigma(N_rate, f)
+        rate_norm = peak_gain(N_rate, np.union1d(f, frequency_grid(N_rate)))[0]
     return LoopData(
         loop=loop, f_hz=f, sv_s=sigma(S_o, f), sv_t=sigma(T_o, f), sv_si=sigma(S_I, f),
-        sv_wpgwd=sigma(WpGWd, f), sv_rate=rt.sigma(f) if rate else None,
+        sv_wpgwd=sigma(WpGWd, f), sv_rate=sv_rate,
         s_bandwidth_hz=s_bandwidth_hz(S_o, f), t_bandwidth_hz=t_bandwidth_hz(T_o, f),
         lower_bound_hz=disturbance_lower_bound_hz(WpGWd, np.eye(WpGWd[3].shape[1]),
                                                   np.eye(WpGWd[3].shape[1]), f),
-        rate_norm=rt.norm if rate else None)
+        rate_norm=rate_norm)

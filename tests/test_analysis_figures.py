@@ -145,14 +145,17 @@ def test_figures_command_without_designs_says_run_make_designs(tmp_path, capsys)
 def test_loop_data_from_plant_matches_direct_analysis(synthetic):
     """What the figures extract from P (by signal name) equals the analysis of the same loop
     built from its parts: S/T bandwidths of (G_eff, K), the lower bound of W_p G W_d, and the
-    rate norm of the separate-factor rate_transfer."""
+    rate norm of F_l(P_rate, K) against the separate-factor rate_transfer (an independent
+    pointwise evaluation)."""
     from mgrs_design.interconnect import (diagonal_weight, effective_plant, loop_blocks,
-                                          signal_names)
+                                          rate_generalized_plant, signal_names)
     loops, inputs = synthetic
     for loop in ("drag_free", "roll_yaw"):
         P, K, pin, pout = loops[loop]
         m, w = inputs[loop].mission, inputs[loop].weights
-        d = figure_data.loop_data(loop, P, K, plant_inputs=pin, plant_outputs=pout, band_hz=(0.01, 1.0))
+        rate_plant = None if loop == "drag_free" else rate_generalized_plant(loop, m, w)
+        d = figure_data.loop_data(loop, P, K, plant_inputs=pin, plant_outputs=pout,
+                                  band_hz=(0.01, 1.0), rate_plant=rate_plant)
         names = signal_names(loop)
         G_eff = effective_plant(loop, m, w)
         G = loop_blocks(loop, m, w)["plant"]

@@ -229,6 +229,7 @@ def make_figures(loops: Mapping[str, tuple], inputs: Mapping[str, object],
         The files written, in :data:`FIGURES` order.
     """
     from ..figure_data import loop_data
+    from ..interconnect import rate_generalized_plant
     from ..plots import figure_panels
 
     out = Path(out_dir)
@@ -236,7 +237,10 @@ def make_figures(loops: Mapping[str, tuple], inputs: Mapping[str, object],
     data = {}
     for loop in LOOPS:
         P, K, pin, pout = loops[loop]
-        data[loop] = loop_data(loop, P, K, plant_inputs=pin, plant_outputs=pout, band_hz=band)
+        rate_plant = None if loop == "drag_free" else rate_generalized_plant(
+            loop, inputs[loop].mission, inputs[loop].weights, delay=True)
+        data[loop] = loop_data(loop, P, K, plant_inputs=pin, plant_outputs=pout, band_hz=band,
+                               rate_plant=rate_plant)
     rate_bound = inputs["pitch"].mission.requirements.rate_rad_s_rthz
     written = [
         figure_panels(out / FIGURES[0], weight_panels_drag_free(inputs["drag_free"]),

@@ -1,7 +1,7 @@
 """Running the batched Monte Carlo engine in fixed-size chunks: in-process, on local processes
 (:mod:`concurrent.futures`) or on a Dask distributed cluster.
 
-Reproducibility: the samples are drawn up front (:func:`~mgrs_design.robust.montecarlo.draw_samples`)
+Reproducibility: the samples are drawn up front (:func:`~mgrs_design.robust.box.draw_samples`)
 and cut into chunks of a fixed size that does not depend on the number of jobs or workers; each
 chunk is evaluated by the same pure function with single-threaded BLAS, so ``--jobs 1``,
 ``--jobs 2`` and a Dask cluster compute bit-identical results.
