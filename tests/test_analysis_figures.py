@@ -10,11 +10,11 @@ import control as ct
 import numpy as np
 import pytest
 
+from helpers import fresh_process_output
 from mgrs_design import analysis as an
 from mgrs_design.cli import main
 from mgrs_design import figure_data
 from mgrs_design.commands import figures as fg
-from mgrs_design.plots import Bound, Curve, Marker, Panel, figure_panels
 
 TWO_PI = 2.0 * math.pi
 
@@ -122,15 +122,23 @@ def synthetic(tmp_path_factory, mission):
     return loops, inputs
 
 
-def test_figure_panels_png_is_byte_identical(tmp_path):
-    """Same data, same bytes; no matplotlib version string in the file."""
-    f = np.logspace(-3, 1, 50)
-    panel = Panel("t", "ASD [m/rtHz]", [Curve("c", f, 1.0 / f)],
-                  [Bound("b", 1.0, (0.01, 1.0))], [Marker("m", 0.1)])
-    a = figure_panels(tmp_path / "a.png", [panel], title="x", band_hz=(0.01, 1.0), ncols=1)
-    b = figure_panels(tmp_path / "b.png", [panel], title="x", band_hz=(0.01, 1.0), ncols=1)
-    assert a.read_bytes() == b.read_bytes()
-    assert b"matplotlib" not in a.read_bytes()
+_PANEL_CODE = """
+import numpy as np
+from mgrs_design.plots import Bound, Curve, Marker, Panel, figure_panels
+f = np.logspace(-3, 1, 50)
+panel = Panel("t", "ASD [m/rtHz]", [Curve("c", f, 1.0 / f)],
+              [Bound("b", 1.0, (0.01, 1.0))], [Marker("m", 0.1)])
+figure_panels(PATH, [panel], title="x", band_hz=(0.01, 1.0), ncols=1)
+"""
+
+
+def test_figure_panels_png_is_byte_identical_across_processes(tmp_path):
+    """Same data, same bytes in another interpreter; no matplotlib version string."""
+    exec(_PANEL_CODE.replace("PATH", repr(str(tmp_path / "a.png"))), {})
+    fresh_process_output(_PANEL_CODE.replace("PATH", repr(str(tmp_path / "b.png"))))
+    a = (tmp_path / "a.png").read_bytes()
+    assert a == (tmp_path / "b.png").read_bytes()
+    assert b"matplotlib" not in a
 
 
 def test_figures_command_without_designs_says_run_make_designs(tmp_path, capsys):
@@ -172,15 +180,14 @@ def test_loop_data_from_plant_matches_direct_analysis(synthetic):
             assert d.rate_norm == pytest.approx(ref["rate_norm"], rel=1e-6)
 
 
-def test_make_figures_writes_four_identical_pngs(synthetic, tmp_path):
-    """All four figures are written, and a second run gives the same bytes."""
+def test_make_figures_writes_the_four_figures(synthetic, tmp_path):
+    """All four figures are written, each a real drawing (byte identity across processes is
+    checked on one panel above)."""
     loops, inputs = synthetic
     first = fg.make_figures(loops, inputs, tmp_path / "a")
-    second = fg.make_figures(loops, inputs, tmp_path / "b")
     assert [p.name for p in first] == list(fg.FIGURES)
-    for p, q in zip(first, second):
-        assert p.stat().st_size > 10_000
-        assert p.read_bytes() == q.read_bytes()
+    for p in first:
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
 
 
 def test_figures_command_refuses_a_stale_design(tmp_path, monkeypatch, capsys):

@@ -8,7 +8,10 @@ Sec. 6.2 bandwidth bound) and the all-or-nothing contract.
 
 from __future__ import annotations
 
+import os
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -160,10 +163,15 @@ def test_artifact_contract_fields(made):
     assert made[1]["roll_yaw"][1]["controller"]["outputs"] == ["M_y [N m]", "M_z [N m]"]
 
 
-def test_same_inputs_give_byte_identical_files(made, tmp_path):
+def test_same_inputs_give_byte_identical_files_in_a_fresh_process(made, tmp_path):
+    """`mgrs-design design all` in another interpreter (another hash seed, two BLAS threads
+    requested by the environment) writes the same bytes as this process did."""
     root0, runs = made
     root1 = make_root(tmp_path / "again")
-    design_loops(["drag_free", "pitch", "roll_yaw"], root1)
+    env = {**os.environ, "PYTHONHASHSEED": "999", "OPENBLAS_NUM_THREADS": "2"}
+    subprocess.run([sys.executable, "-c", "import sys; from mgrs_design.cli import main; "
+                    f"sys.exit(main(['design', 'all', '--root', {str(root1)!r}]))"],
+                   check=True, capture_output=True, cwd=ROOT, env=env)
     for loop in runs:
         for ext in (".json", ".h"):
             a = (root0 / "designs" / f"{loop}{ext}").read_bytes()
