@@ -1,4 +1,4 @@
-"""The design pipeline and ``mgrs-design design``: acceptance of issue 5.
+"""The design pipeline and ``mgrs-design design``.
 
 One module-scoped run designs all three loops into a scratch copy of the repository's input
 files; the tests read its results. Independent references: a dense frequency sweep of the
@@ -8,16 +8,19 @@ Sec. 6.2 bandwidth bound) and the all-or-nothing contract.
 
 from __future__ import annotations
 
+import os
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from helpers import ROOT
 from mgrs_design.cli import main
 from mgrs_design.design import design_loops, scaled_realization
 
-ROOT = Path(__file__).resolve().parents[1]
 INPUTS = ("mission.toml", "thrusters.toml", "drag_free.toml", "pitch.toml", "roll_yaw.toml")
 
 
@@ -160,10 +163,15 @@ def test_artifact_contract_fields(made):
     assert made[1]["roll_yaw"][1]["controller"]["outputs"] == ["M_y [N m]", "M_z [N m]"]
 
 
-def test_same_inputs_give_byte_identical_files(made, tmp_path):
+def test_same_inputs_give_byte_identical_files_in_a_fresh_process(made, tmp_path):
+    """`mgrs-design design all` in another interpreter (another hash seed, two BLAS threads
+    requested by the environment) writes the same bytes as this process did."""
     root0, runs = made
     root1 = make_root(tmp_path / "again")
-    design_loops(["drag_free", "pitch", "roll_yaw"], root1)
+    env = {**os.environ, "PYTHONHASHSEED": "999", "OPENBLAS_NUM_THREADS": "2"}
+    subprocess.run([sys.executable, "-c", "import sys; from mgrs_design.cli import main; "
+                    f"sys.exit(main(['design', 'all', '--root', {str(root1)!r}]))"],
+                   check=True, capture_output=True, cwd=ROOT, env=env)
     for loop in runs:
         for ext in (".json", ".h"):
             a = (root0 / "designs" / f"{loop}{ext}").read_bytes()

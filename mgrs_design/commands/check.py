@@ -16,7 +16,7 @@ from the bytes on disk (each file read once), then, independently of the numbers
   documented method (Tustin at ``dt``, the stored realization, ``delay_samples`` of output
   delay, :func:`mgrs_design.discretize.controller_discrete`) and require every matrix to agree
   within ``DISCRETE_RTOL_DEFAULT`` times the largest entry of the recomputed ``[A B; C D]``;
-* close the discrete loop (:func:`mgrs_design.discretize.verify_discrete_loop`): it must be
+* close the discrete loop (:func:`mgrs_design.certify.verify_discrete_loop`): it must be
   stable, and its ||N_d||inf must equal the recorded ``metrics.discrete_gamma``;
 * the C header must equal the header regenerated from the JSON, byte for byte.
 
@@ -124,7 +124,7 @@ def design_failures(design, *, root: Path | None, mission, header: bytes | None,
     """
     from ..artifact.designset import header_mismatch, sampling_mismatch
     from ..artifact.io import stale_inputs
-    from ..discretize import verify_discrete_loop
+    from ..certify import verify_discrete_loop
     from ..hinf import hinfnorm, is_stable
 
     name = str(design.path)
