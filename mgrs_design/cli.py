@@ -14,20 +14,47 @@ Every command runs with BLAS limited to one thread (``threadpoolctl``): the matr
 small, so threads only add overhead on a shared machine, and a fixed thread count makes the
 floating-point results, hence the artifacts, byte-identical whatever ``OPENBLAS_NUM_THREADS``
 the caller's environment holds. The limit is scoped to the command, not set globally.
+
+Ctrl-C (SIGINT) at any moment -- while the command modules and their numerical libraries are
+still being imported, while parsing, while computing or writing -- prints one line and exits
+130, never a ``KeyboardInterrupt`` traceback. The commands import their libraries lazily, so
+:func:`main` catches the interrupt around everything it does, parser construction included;
+for the short window in which this module itself is imported, a provisional handler (installed
+first thing, Python's own restored at the end of the import) does the same.
 """
 
 from __future__ import annotations
 
-import argparse
-import importlib
-import importlib.util
-import re
+import os
+import signal
 import sys
-from pathlib import Path
 
-from threadpoolctl import threadpool_limits
+_INTERRUPTED = "mgrs-design: interrupted (Ctrl-C)"
 
-from .errors import ArtifactError, InputError
+
+def _interrupted_while_importing(signum, frame):  # pragma: no cover - timing dependent
+    sys.stderr.write(_INTERRUPTED + "\n")
+    sys.stderr.flush()
+    os._exit(130)
+
+
+def _set_sigint(old, new) -> None:
+    """Replace the SIGINT handler ``old`` by ``new`` (only from the main thread, only if set)."""
+    import threading
+    if (threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGINT) is old):
+        signal.signal(signal.SIGINT, new)
+
+
+_set_sigint(signal.default_int_handler, _interrupted_while_importing)
+
+import argparse  # noqa: E402  (after the provisional handler)
+import importlib  # noqa: E402
+import importlib.util  # noqa: E402
+import re  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from .errors import ArtifactError, InputError  # noqa: E402
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
@@ -82,7 +109,44 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    """Run the CLI; returns the exit status (0 ok, 1 a failed check, 2 bad input)."""
+    """Run the CLI; returns the exit status (0 ok, 1 a failed check, 2 bad input, 130 Ctrl-C)."""
+    command = None
+    try:
+        command = _command_name(argv)
+        return _main(argv)
+    except KeyboardInterrupt:
+        what = f"mgrs-design {command}" if command else "mgrs-design"
+        try:
+            print(f"{what}: interrupted (Ctrl-C)",
+                  file=sys.stderr)
+        except KeyboardInterrupt:  # pragma: no cover - a second Ctrl-C while printing
+            pass
+        if argv is None:                # run as the program: exit now, with exactly 130
+            _exit_now(130)
+        return 130
+
+
+def _exit_now(status: int) -> None:  # pragma: no cover - ends the process
+    """Flush and leave with ``status`` at once. CPython remembers a Ctrl-C that interrupted an
+    embedded ``PyRun_*`` call (some extension modules import code that way) and then ends the
+    process by SIGINT itself, whatever status ``sys.exit`` asked for; this bypasses that."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError, KeyboardInterrupt):
+            pass
+    os._exit(status)
+
+
+def _command_name(argv) -> str | None:
+    """The command word of ``argv`` (for the interruption message), if it names one."""
+    words = sys.argv[1:] if argv is None else list(argv)
+    return next((str(w) for w in words if str(w) in COMMANDS), None)
+
+
+def _main(argv) -> int:
+    from threadpoolctl import threadpool_limits
+
     parser = build_parser()
     try:
         args, extra = parser.parse_known_args(argv)
@@ -103,11 +167,9 @@ def main(argv=None) -> int:
             raise
         print(f"mgrs-design {args.command}: error: {_os_error_line(exc)}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"mgrs-design {args.command}: interrupted; files already written are intact",
-              file=sys.stderr)
-        return 130
 
+
+_set_sigint(_interrupted_while_importing, signal.default_int_handler)
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())

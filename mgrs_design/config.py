@@ -86,13 +86,14 @@ class Table:
     # -- typed readers ---------------------------------------------------------------------
     def number(self, key: str, *, min: float | None = None, max: float | None = None,
                positive: bool = False, nonnegative: bool = False, default: Any = None,
-               required: bool = True) -> float:
-        """A finite real number, optionally bounded."""
+               required: bool = True, why: str | None = None) -> float:
+        """A finite real number, optionally bounded; ``why`` (the reason of the bounds) is
+        quoted in the message when a bound fails."""
         value = self._get(key, _MISSING if required else default)
         if not required and value is default and key not in self.data:
             return value
         return self._check_number(key, value, min=min, max=max, positive=positive,
-                                  nonnegative=nonnegative)
+                                  nonnegative=nonnegative, why=why)
 
     def integer(self, key: str, *, min: int | None = None, max: int | None = None) -> int:
         """A whole number, optionally bounded."""
@@ -117,15 +118,16 @@ class Table:
 
     def vector(self, key: str, length: int | None = None, *, min: float | None = None,
                max: float | None = None, positive: bool = False,
-               nonnegative: bool = False) -> tuple[float, ...]:
-        """A list of finite numbers of the given length."""
+               nonnegative: bool = False, why: str | None = None) -> tuple[float, ...]:
+        """A list of finite numbers of the given length (``why`` as in :meth:`number`)."""
         value = self._get(key, _MISSING)
         if not isinstance(value, list):
             raise self.fail(key, f"a list of {length or 'N'} numbers", value)
         if length is not None and len(value) != length:
             raise self.fail(key, f"a list of {length} numbers", value)
         return tuple(self._check_number(key, v, min=min, max=max, positive=positive,
-                                        nonnegative=nonnegative, item=True) for v in value)
+                                        nonnegative=nonnegative, item=True, why=why)
+                     for v in value)
 
     def table(self, key: str) -> "Table":
         """A sub-table."""
@@ -146,20 +148,24 @@ class Table:
             raise InputError(self.source, self.where(unknown[0]), "a known key (check spelling)",
                              f"<unknown key {unknown[0]!r}>")
 
-    def _check_number(self, key, value, *, min, max, positive, nonnegative, item=False):
+    def _check_number(self, key, value, *, min, max, positive, nonnegative, item=False,
+                      why=None):
         what = "list of numbers" if item else "number"
+        because = f" ({why})" if why else ""
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(key, f"a {what}", value)
         value = float(value)
         if not math.isfinite(value):
             raise self.fail(key, "a finite number", value)
         if positive and not value > 0:
-            raise self.fail(key, "a positive number", value)
+            raise self.fail(key, f"a positive number{because}", value)
         if nonnegative and value < 0:
-            raise self.fail(key, "a non-negative number", value)
+            raise self.fail(key, f"a non-negative number{because}", value)
+        if min is not None and max is not None and not min <= value <= max:
+            raise self.fail(key, f"a number in [{min:g}, {max:g}]{because}", value)
         if min is not None and value < min:
-            raise self.fail(key, f"a number >= {min:g}", value)
+            raise self.fail(key, f"a number >= {min:g}{because}", value)
         if max is not None and value > max:
-            raise self.fail(key, f"a number <= {max:g}", value)
+            raise self.fail(key, f"a number <= {max:g}{because}", value)
         return value
 

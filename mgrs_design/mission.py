@@ -1,7 +1,21 @@
 """Mission parameters: ``weights/mission.toml`` loaded into frozen dataclasses.
 
 Every field is validated on load (type, sign, range, unknown keys); a bad file raises
-:class:`~mgrs_design.errors.InputError` naming the file and the key. Derived quantities
+:class:`~mgrs_design.errors.InputError` naming the file and the key.
+
+Physical ranges (beyond sign and finiteness), each refused with its reason in the message:
+
+* ``[masses] satellite_kg`` in [1, 5000] kg: from a 1-U CubeSat to several times the heaviest
+  drag-free spacecraft flown (GOCE, about 1,100 kg); MGRS is ~100 kg (Sec. 4). Far outside it
+  the normalized levels (noise / m_s) leave the range the weights are written for, and the
+  synthesis only reports a numerical symptom (an A1/A2 message) without naming the file;
+* ``[masses] test_mass_kg`` in [1e-3, 10] kg: a gram to ten kilograms brackets every
+  gravitational reference sensor (LISA Pathfinder 1.96 kg, GP-B 0.2 kg, MGRS 70 g, Sec. 4);
+* ``[inertia] principal_kg_m2`` in [1e-3, 1e4] kg m^2: a 1 kg, 10 cm cube (1.7e-3) to a
+  5,000 kg, several-metre body; MGRS 5.3 kg m^2 (eq. 25);
+* ``[delays] drag_free_s`` and ``attitude_s`` in (0, 10] s: the first-order Pade model of the
+  delay (Sec. 6.2, 6.3) is defined for a positive delay only; a delay-free loop is not a
+  configuration of this mission (sampling and hold always delay the command). Derived quantities
 (mean motion, orbital speed, eq. (26) attitude noise, propellant flow) are properties, computed
 from the file and never typed in.
 """
@@ -249,6 +263,13 @@ def _vec3(t: Table, key: str, **kw) -> tuple[float, float, float]:
     return t.vector(key, 3, **kw)  # type: ignore[return-value]
 
 
+def _delay(t: Table, key: str) -> float:
+    """A loop delay in (0, 10] s: the Pade model of Sec. 6.2 / 6.3 needs a positive delay."""
+    value = t.number(key, positive=True, max=10.0,
+                     why="a loop delay in s, modelled by a first-order Pade approximant")
+    return value
+
+
 def load_mission(path: str | Path | None = None) -> Mission:
     """Load and validate a mission file.
 
@@ -280,15 +301,20 @@ def load_mission(path: str | Path | None = None) -> Mission:
     t.done()
 
     t = top.table("masses")
-    masses = Masses(satellite_kg=t.number("satellite_kg", positive=True),
-                    test_mass_kg=t.number("test_mass_kg", positive=True))
+    masses = Masses(
+        satellite_kg=t.number("satellite_kg", min=1.0, max=5000.0,
+                              why="a satellite mass in kg, CubeSat to beyond GOCE"),
+        test_mass_kg=t.number("test_mass_kg", min=1e-3, max=10.0,
+                              why="a test-mass mass in kg, from a gram to ten kilograms"))
     t.done()
     if masses.test_mass_kg >= masses.satellite_kg:
         raise t.fail("test_mass_kg", "a test mass lighter than the satellite",
                      masses.test_mass_kg)
 
     t = top.table("inertia")
-    inertia = Inertia(principal_kg_m2=_vec3(t, "principal_kg_m2", positive=True))
+    inertia = Inertia(principal_kg_m2=_vec3(t, "principal_kg_m2", min=1e-3, max=1e4,
+                                            why="principal moments in kg m^2 of a satellite "
+                                            "of 1 to 5000 kg"))
     t.done()
     jx, jy, jz = inertia.principal_kg_m2
     if jx + jy < jz or jy + jz < jx or jx + jz < jy:
@@ -329,8 +355,7 @@ def load_mission(path: str | Path | None = None) -> Mission:
                      thrusters.max_thrust_n)
 
     t = top.table("delays")
-    delays = Delays(drag_free_s=t.number("drag_free_s", nonnegative=True, max=10.0),
-                    attitude_s=t.number("attitude_s", nonnegative=True, max=10.0))
+    delays = Delays(drag_free_s=_delay(t, "drag_free_s"), attitude_s=_delay(t, "attitude_s"))
     t.done()
 
     t = top.table("sampling")

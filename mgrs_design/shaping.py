@@ -33,8 +33,19 @@ as the ASD with which a Welch estimate with segments of that length shows them
 
 The loader refuses, as :class:`~mgrs_design.errors.InputError` naming file, table and key: an
 improper weight (more zeros and derivatives than poles), a non-positive or non-finite gain or
-corner, unknown keys, an unknown level, and (checked again on the assembled factors) an unstable
-pole or a zero in the open right half-plane.
+corner, unknown keys, an unknown level, a line level without ``welch_segment_s`` (named as that
+missing key), and (checked again on the assembled factors) an unstable pole or a zero in the
+open right half-plane. Magnitudes are held to physical ranges:
+
+* a ``gain`` that multiplies a ``level`` (and a ``[[covers]]`` gain) is a dimensionless factor
+  in [1e-6, 1e6] (:data:`FACTOR_RANGE`): a weight restates a physical spectrum within a few
+  decades; six decades away from it means a wrong level or a unit slip;
+* every resolved constant (``gain`` alone, ``gain x level``, ``dc`` and ``hf`` of a makeweight)
+  lies in [1e-20, 1e20] (:data:`CONSTANT_RANGE`), SI units: this mission's levels span 4e-13
+  (test-mass disturbance) to 2.5e12 (its inverse); the range leaves seven decades on either
+  side while products of four weights along a path stay well inside double precision, where
+  the synthesis would otherwise fail later with overflow warnings and an A1/A2 message naming
+  no file.
 
 The numerical core (:func:`weight_matrices`, :func:`weight_response`) works on arrays; the
 StateSpace layer is :meth:`Weight.ss`.
@@ -50,6 +61,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from .config import Table, load_toml
+from .errors import InputError
 
 __all__ = [
     "Section", "Weight", "LoopWeights", "load_weights", "LOOP_AXES", "named_levels",
@@ -58,6 +70,15 @@ __all__ = [
 ]
 
 TWO_PI = 2.0 * math.pi
+
+FACTOR_RANGE = (1e-6, 1e6)
+"""Range of a dimensionless gain factor applied to a named level (see the module docstring)."""
+
+CONSTANT_RANGE = (1e-20, 1e20)
+"""Range of a resolved weight constant in SI units (see the module docstring)."""
+
+_WHY_FACTOR = "a dimensionless factor on a physical level"
+_WHY_CONSTANT = "an SI weight constant; this mission's levels span 4e-13 to 2.5e12"
 
 LEVEL_NAMES = (
     "thrust_noise_x", "thrust_noise_y", "thrust_noise_z",
@@ -342,15 +363,19 @@ def parse_weight(t: Table, levels: Mapping[str, float], *,
     invert = t.raw("invert", default=False)
     if not isinstance(invert, bool):
         raise t.fail("invert", "true or false", invert)
-    gain = t.number("gain", positive=True, required=False, default=None)
+    lo, hi = FACTOR_RANGE if level_name is not None else CONSTANT_RANGE
+    gain = t.number("gain", positive=True, min=lo, max=hi, required=False, default=None,
+                    why=_WHY_FACTOR if level_name is not None else _WHY_CONSTANT)
     if level_name is None and gain is None and "makeweight" not in t.data:
         raise t.fail("gain", "a positive gain (or a named level, or a [makeweight] table)",
                      "<missing>")
-    if level_name is not None and level_name not in levels:
-        raise t.fail("level", f"one of {sorted(levels)}", level_name)
+    if level_name is not None:
+        _check_level(t, "level", level_name, levels)
     const = (1.0 if gain is None else gain) * (1.0 if level_name is None else levels[level_name])
-    if not (const > 0 and math.isfinite(const)):
-        raise t.fail("level" if level_name else "gain", "a positive finite level", const)
+    if not CONSTANT_RANGE[0] <= const <= CONSTANT_RANGE[1]:
+        raise t.fail("level" if level_name else "gain",
+                     f"a resolved constant in [{CONSTANT_RANGE[0]:g}, {CONSTANT_RANGE[1]:g}] "
+                     f"({_WHY_CONSTANT})", const)
     if invert:
         const = 1.0 / const
     at_hz = t.number("at_hz", positive=True, required=False, default=None)
@@ -366,8 +391,10 @@ def parse_weight(t: Table, levels: Mapping[str, float], *,
     sections: list[Section] = []
     if "makeweight" in t.data:
         m = t.table("makeweight")
-        dc = m.number("dc", positive=True)
-        hf = m.number("hf", positive=True)
+        dc = m.number("dc", positive=True, min=CONSTANT_RANGE[0], max=CONSTANT_RANGE[1],
+                      why=_WHY_CONSTANT)
+        hf = m.number("hf", positive=True, min=CONSTANT_RANGE[0], max=CONSTANT_RANGE[1],
+                      why=_WHY_CONSTANT)
         fc = m.number("crossover_hz", positive=True)
         mag = m.number("crossover_gain", positive=True)
         order = m.integer("order", min=1, max=3) if "order" in m.data else 1
@@ -433,6 +460,18 @@ def parse_weight(t: Table, levels: Mapping[str, float], *,
     return w
 
 
+def _check_level(t: Table, key: str, name: str, levels: Mapping[str, float]) -> None:
+    """Refuse an unknown level; a line level read without ``welch_segment_s`` is reported as
+    that missing top-level key (the level is known, its Welch segment length is not)."""
+    if name in levels:
+        return
+    if name in LINE_LEVEL_NAMES:
+        raise InputError(t.source, "welch_segment_s", "this key to be present (a top-level "
+                         f"Welch segment length in s, which the line level {name!r} of "
+                         f"[{t.name}] {key} needs)", "<missing>")
+    raise t.fail(key, f"one of {sorted(levels)}", name)
+
+
 def _parse_covers(t: Table, levels: Mapping[str, float], orbital_hz: float | None):
     """The ``[[covers]]`` entries: levels the weight must bound (``|w| >= gain x level``, or with
     ``invert = true`` the allowed ASD ``1/|w| >= gain x level``) at ``at_hz`` or at the
@@ -446,9 +485,10 @@ def _parse_covers(t: Table, levels: Mapping[str, float], orbital_hz: float | Non
     for i, c in enumerate(raw):
         ct_ = Table(t.source, f"{t.name}.covers[{i}]", c)
         name = ct_.string("level")
-        if name not in levels:
-            raise ct_.fail("level", f"one of {sorted(levels)}", name)
-        gain = ct_.number("gain", positive=True, required=False, default=1.0)
+        _check_level(ct_, "level", name, levels)
+        gain = ct_.number("gain", positive=True, min=FACTOR_RANGE[0], max=FACTOR_RANGE[1],
+                          required=False,
+                          default=1.0, why=_WHY_FACTOR)
         inv = ct_.raw("invert", default=False)
         if not isinstance(inv, bool):
             raise ct_.fail("invert", "true or false", inv)

@@ -1,18 +1,154 @@
-"""argparse ``type=`` callables shared by the commands (one-line errors, expected vs found)."""
+"""argparse ``type=`` callables shared by the commands: the one place numeric flags are checked.
+
+Every numeric flag of every command is parsed by one of these, so a bad value is refused by
+argparse itself, before any file is read or any work starts, as one line naming the flag, what
+was expected and what was found, with exit status 2 (``mgrs-design mc: error: argument
+--samples: expected ..., found '0'``). Each callable rejects non-numbers, booleans in disguise,
+NaN and infinities, and values outside its range.
+
+Work bounds
+-----------
+Flags that size a run (``mc --samples``, ``simulate --hours``) are bounded up front, so that an
+absurd request fails with a message instead of a ``MemoryError`` (or hours of swapping) later.
+The bounds are derived from one memory budget, :data:`MEMORY_BUDGET_BYTES`, and the measured
+memory cost of one unit of work:
+
+* ``mc`` holds every sample (drawn up front, so that the stream does not depend on the chunking),
+  its certified results and the ``samples.csv`` text in memory: at most
+  :data:`MC_BYTES_PER_SAMPLE` per sample (the CSV row, about 290 characters, held as a line and
+  once more in the joined text, plus 16 float64 of samples and results and Python object
+  overhead), so :data:`MC_MAX_SAMPLES` = budget / cost = 2**21;
+* ``simulate`` draws every noise signal up front and keeps every state and command history: a
+  measured peak of about :data:`SIM_BYTES_PER_HOUR` of resident memory per simulated hour
+  (``/usr/bin/time -v mgrs-design simulate --hours 1`` and ``--hours 4``: 233 MB and 451 MB
+  peak resident set size, a slope of 71 MiB per hour), so :data:`SIM_MAX_HOURS` = budget / cost
+  = 51.2 h.
+
+Both bounds also bound the time. At the rates measured the same way (``mc``: ~9 ms per sample
+and worker, ``--samples 1000`` and ``5000``; ``simulate``: ~1.4 s per simulated hour) the
+largest accepted ``simulate`` takes about a minute and the largest ``mc`` about five hours on
+one worker (``--jobs`` divides it).
+"""
 
 from __future__ import annotations
 
 import argparse
+import math
 
-__all__ = ["seed"]
+__all__ = ["seed", "count", "positive_int", "positive_float", "nonnegative_float",
+           "relative_tolerance", "mc_samples", "sim_hours", "MEMORY_BUDGET_BYTES",
+           "MC_BYTES_PER_SAMPLE", "MC_MAX_SAMPLES", "SIM_BYTES_PER_HOUR", "SIM_MAX_HOURS"]
+
+MEMORY_BUDGET_BYTES = 4 * 2**30
+"""Memory one run may ask for: 4 GiB, a sixth of a 24-GB workstation shared by several jobs."""
+
+MC_BYTES_PER_SAMPLE = 2048
+"""Memory held per Monte Carlo sample until ``samples.csv`` is written (rounded up)."""
+
+MC_MAX_SAMPLES = MEMORY_BUDGET_BYTES // MC_BYTES_PER_SAMPLE
+"""Largest ``mc --samples`` (2,097,152 with the defaults above)."""
+
+SIM_BYTES_PER_HOUR = 80 * 2**20
+"""Peak resident memory per simulated hour of ``simulate`` (measured slope, rounded up)."""
+
+SIM_MAX_HOURS = MEMORY_BUDGET_BYTES / SIM_BYTES_PER_HOUR
+"""Largest ``simulate --hours`` (51.2 h with the defaults above)."""
+
+
+def _fail(expected: str, text: str) -> argparse.ArgumentTypeError:
+    """``expected ..., found ...``: a number as typed, anything else quoted."""
+    try:
+        float(text)
+        shown = str(text).strip()
+    except ValueError:
+        shown = repr(text)
+    return argparse.ArgumentTypeError(f"expected {expected}, found {shown}")
+
+
+def _integer(text: str, expected: str) -> int:
+    try:
+        return int(str(text).strip())
+    except ValueError:
+        raise _fail(expected, text) from None
+
+
+def _real(text: str, expected: str) -> float:
+    try:
+        value = float(str(text).strip())
+    except ValueError:
+        raise _fail(expected, text) from None
+    if not math.isfinite(value):
+        raise _fail(expected, text)
+    return value
 
 
 def seed(text: str) -> int:
     """A seed of ``numpy.random.default_rng``: an integer >= 0."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, found {text!r}") from None
+    expected = "an integer >= 0"
+    value = _integer(text, expected)
     if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, found {text!r}")
+        raise _fail(expected, text)
+    return value
+
+
+def count(text: str) -> int:
+    """A count of things: an integer >= 1 (no upper bound; use a bounded type for work sizes)."""
+    expected = "an integer >= 1"
+    value = _integer(text, expected)
+    if value < 1:
+        raise _fail(expected, text)
+    return value
+
+
+def positive_int(maximum: int, reason: str):
+    """An integer in ``[1, maximum]``; ``reason`` says where the maximum comes from."""
+    def parse(text: str) -> int:
+        expected = f"an integer in [1, {maximum:,}] ({reason})"
+        value = _integer(text, expected)
+        if not 1 <= value <= maximum:
+            raise _fail(expected, text)
+        return value
+    parse.__name__ = "positive_int"
+    return parse
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0."""
+    value = _real(text, "a finite number > 0")
+    if not value > 0:
+        raise _fail("a finite number > 0", text)
+    return value
+
+
+def nonnegative_float(text: str) -> float:
+    """A finite number >= 0."""
+    value = _real(text, "a finite number >= 0")
+    if value < 0:
+        raise _fail("a finite number >= 0", text)
+    return value
+
+
+def relative_tolerance(text: str) -> float:
+    """A relative tolerance: a number in (0, 1)."""
+    expected = "a relative tolerance in (0, 1)"
+    value = _real(text, expected)
+    if not 0 < value < 1:
+        raise _fail(expected, text)
+    return value
+
+
+mc_samples = positive_int(MC_MAX_SAMPLES, f"all samples and their results are held in memory, "
+                          f"{MC_BYTES_PER_SAMPLE} B each, within a "
+                          f"{MEMORY_BUDGET_BYTES // 2**30} GiB budget")
+mc_samples.__doc__ = "``mc --samples``: an integer in [1, MC_MAX_SAMPLES]."
+
+
+def sim_hours(text: str) -> float:
+    """``simulate --hours``: a number in (0, SIM_MAX_HOURS]."""
+    expected = (f"a number of hours in (0, {SIM_MAX_HOURS:.4g}] (every signal is held in "
+                f"memory, {SIM_BYTES_PER_HOUR // 2**20} MiB per simulated hour, within a "
+                f"{MEMORY_BUDGET_BYTES // 2**30} GiB budget)")
+    value = _real(text, expected)
+    if not 0 < value <= SIM_MAX_HOURS:
+        raise _fail(expected, text)
     return value

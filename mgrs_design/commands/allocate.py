@@ -25,12 +25,15 @@ import sys
 import numpy as np
 
 from ..errors import InputError
-from ._argtypes import seed
+from ._argtypes import nonnegative_float, positive_int, seed
 
 
 _DESCRIPTION = ("Print the thruster configuration matrix and its row l1 norms (Sec. 6.1, "
                 "App. 11.2), the vertex feasibility of the force/torque box, and the median "
                 "allocation time over seeded random wrenches. Thrusts in N, torques in N m.")
+
+
+_SAMPLES = positive_int(10**6, "about 100 us of allocation each: at most ~2 minutes")
 
 
 def register(subparsers) -> None:
@@ -40,11 +43,11 @@ def register(subparsers) -> None:
     p.add_argument("--geometry", default=None, help="thruster geometry TOML "
                    "(default weights/thrusters.toml)")
     p.add_argument("--mission", default=None, help="mission TOML (default weights/mission.toml)")
-    p.add_argument("--samples", type=int, default=2000,
+    p.add_argument("--samples", type=_SAMPLES, default=2000,
                    help="random wrenches for the allocation timing (default 2000)")
     p.add_argument("--seed", type=seed, default=0,
                    help="seed (integer >= 0) of the random wrenches (default 0)")
-    p.add_argument("--smoothing", type=float, default=0.1,
+    p.add_argument("--smoothing", type=nonnegative_float, default=0.1,
                    help="lambda (>= 0, in N/N) of the ||T - T_prev||_1 term (default 0.1)")
     p.add_argument("--optimize", action="store_true",
                    help="also optimize the plume directions (CasADi + IPOPT) and report")

@@ -22,6 +22,7 @@ import sys
 from pathlib import Path
 
 from ..errors import ArtifactError
+from ._argtypes import relative_tolerance
 
 __all__ = ["register", "run", "check_design", "GAMMA_RTOL_DEFAULT"]
 
@@ -38,7 +39,7 @@ def register(subparsers) -> None:
                               "Exit 0 all pass, 1 a check failed, 2 a design file is corrupt.")
     p.add_argument("--root", default=".", help="repository root holding weights/ and designs/ (default: the current "
                         "directory)")
-    p.add_argument("--gamma-rtol", type=float, default=GAMMA_RTOL_DEFAULT,
+    p.add_argument("--gamma-rtol", type=relative_tolerance, default=GAMMA_RTOL_DEFAULT,
                    help="relative agreement of stored and recomputed norms "
                         f"(default {GAMMA_RTOL_DEFAULT:g})")
     p.set_defaults(func=run)

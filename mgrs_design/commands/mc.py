@@ -18,6 +18,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
+from ._argtypes import mc_samples, positive_int, relative_tolerance, seed
 
 __all__ = ["register", "run", "DEFAULT_OUT"]
 
@@ -25,14 +26,18 @@ DEFAULT_OUT = Path("designs") / "mc"
 """Default output directory (ignored by git)."""
 
 
+_JOBS = positive_int(1024, "local worker processes")
+
+
 def register(subparsers) -> None:
     p = subparsers.add_parser("mc", help="Monte Carlo robustness of the drag-free loop "
                               "(Sec. 6.2)", description=" ".join(__doc__.split("\n\n")[1].split()))
     p.add_argument("--loop", default="drag-free", choices=["drag-free"],
                    help="loop to analyse (only the drag-free plant has uncertain parameters)")
-    p.add_argument("--samples", default="10000", help="number of samples (default 10000)")
-    p.add_argument("--seed", default="0", help="seed of numpy.random.default_rng (default 0)")
-    p.add_argument("--jobs", default="1", help="local worker processes (default 1)")
+    p.add_argument("--samples", type=mc_samples, default=10000,
+                   help="number of samples (default 10000; at most 2**21, a memory bound)")
+    p.add_argument("--seed", type=seed, default=0, help="seed of numpy.random.default_rng (default 0)")
+    p.add_argument("--jobs", type=_JOBS, default=1, help="local worker processes (default 1)")
     p.add_argument("--executor", default="local", choices=["local", "dask"],
                    help="local processes or a Dask distributed cluster")
     p.add_argument("--scheduler", default=None,
@@ -45,7 +50,7 @@ def register(subparsers) -> None:
                         "directory)")
     p.add_argument("--mission", default=None,
                    help="mission file (default weights/mission.toml under --root)")
-    p.add_argument("--rtol", default="1e-4",
+    p.add_argument("--rtol", type=relative_tolerance, default=1e-4,
                    help="relative width of each certified bracket (default 1e-4)")
     p.add_argument("--search", action="store_true", help="also run the worst-case search")
     p.add_argument("--lmi", action="store_true",

@@ -19,27 +19,16 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..mission import default_mission_path, load_mission
-from ._argtypes import seed
+from ._argtypes import count, seed, sim_hours
 
 __all__ = ["register", "run"]
-
-
-def _positive_float(text: str) -> float:
-    import argparse
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, found {text!r}") from None
-    if not v > 0 or v != v or v == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a positive number, found {text!r}")
-    return v
 
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "simulate", help="closed-loop validation on the exported artifacts (Sec. 7)",
         description=__doc__.split("\n\n")[1] if __doc__ else None)
-    p.add_argument("--hours", type=_positive_float, default=8.0,
+    p.add_argument("--hours", type=sim_hours, default=8.0,
                    help="simulated time in hours (default 8: Welch segments of 4 h)")
     p.add_argument("--seed", type=seed, default=0, help="noise seed, an integer >= 0 (default 0)")
     p.add_argument("--controller", choices=("json", "c"), default="json",
@@ -51,7 +40,7 @@ def register(subparsers) -> None:
     p.add_argument("--mission", default=None, help="mission file (default weights/mission.toml)")
     p.add_argument("--thrusters", default=None,
                    help="thruster geometry (default weights/thrusters.toml)")
-    p.add_argument("--allocation-stride", type=int, default=None,
+    p.add_argument("--allocation-stride", type=count, default=None,
                    help="allocate every N-th drag-free sample a posteriori (default 10: 1 Hz)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.set_defaults(func=run)

@@ -7,24 +7,54 @@ Glover and Doyle (1988); Zhou, Doyle and Glover (1996), Sec. 14.1 / 17.1:
 * A3: [[A - jwI, B2], [C1, D12]] has full column rank for every real w;
 * A4: [[A - jwI, B1], [C2, D21]] has full row rank for every real w.
 
-All tests run on the normalized plant (D12 = [0; I], D21 = [0, I], balanced states), where A3
-reduces to: no eigenvalue on the imaginary axis of ``A - B2 C1[-m2:]`` that is unobservable
-from ``C1[:-m2]`` (and A4 is its dual). Tolerances are relative to the norm of the matrix
-tested, so the checks do not depend on units.
+Every test is invariant under a state similarity and under scalings of the inputs and outputs,
+because each decides on eigenvalues, never on the size of a vector or of a pencil's smallest
+singular value (the Hautus test does depend on the coordinates: a similarity of condition
+number 1e4 moves that singular value by up to 1e8, and refused valid plants):
+
+* A1: the uncontrollable modes of (A, B2) are the eigenvalues of A that no state feedback
+  moves (Wonham's fixed modes). They are found as the eigenvalues A shares with ``A - B2 F``
+  for two seeded random feedbacks scaled to the data (:func:`fixed_modes`); (A, B2) is
+  stabilizable when every one is in the open left half-plane. Detectability is the dual.
+* A3 and A4: with D12 = [0; I] (normalized), the invariant zeros of (A, B2, C1, D12) are the
+  unobservable modes of ``(A - B2 C12, C11)``, and dually for A4 (Zhou, Doyle and Glover,
+  Sec. 3.11), found the same way; none may be on the imaginary axis.
+
+A fixed mode is an eigenvalue of every matrix of the test, so it is computed there as
+accurately as in A itself (relative error about ``eps * cond``), while a random feedback moves
+any other mode by the order of the spectral radius ``rho``: the margin between the two is about
+``1 / (eps cond)``, 1e12 at a condition number of 1e4. (A staircase zero computation, SLICOT
+AB08ND, and LQ-Riccati tests were tried and rejected: the first loses exact zeros after a
+similarity of 1e4, the second moves weakly weighted modes too little to tell them apart.)
+
+All run on the normalized plant of :mod:`.scaling` (D12 = [0; I], D21 = [0, I], balanced
+states). A mode is on the imaginary axis when ``|Re| <= axis_tol * rho`` (``rho`` the spectral
+radius, a similarity invariant). A test that passes reports its distance to failure as a margin
+(the relative stability or damping of the worst fixed mode, returned and stored in the synthesis
+diagnostics); only a failure is refused, so a near-failure whose Riccati solutions are fine goes
+on to the synthesis, which certifies the result independently.
 """
 
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg as sla
 
 from ..errors import AssumptionError
 
-__all__ = ["check_assumptions", "axis_tol_default", "hautus_tol_default"]
+__all__ = ["check_assumptions", "axis_tol_default", "hautus_tol_default",
+           "stabilizability_margin", "axis_zero_margin", "fixed_modes", "match_tol_default"]
 
-#: An eigenvalue counts as on the imaginary axis when |Re| <= axis_tol * ||A||_1.
+#: A closed-loop eigenvalue or an invariant zero counts as on the imaginary axis (or, for A1,
+#: as not stabilized) when ``|Re| <= axis_tol * rho``, ``rho`` the spectral radius of the data.
 axis_tol_default = 1e-9
-#: A Hautus pencil counts as rank deficient when its smallest singular value is below
-#: hautus_tol times its largest.
+#: An eigenvalue of A is a fixed mode when every random feedback loop has one within
+#: ``match_tol * rho`` (rounding moves it by about ``eps * cond * rho``; feedback moves a
+#: controllable mode by about ``rho``).
+match_tol_default = 1e-6
+#: Kept for the call signature of :func:`~mgrs_design.hinf.synthesis.hinfsyn`: a mode whose
+#: relative modal coupling ``|w^H B| / (|w| |B|)`` is below it is the one a failing A1 message
+#: names first (the decision itself is the Riccati test above).
 hautus_tol_default = 1e-9
 
 _WEIGHT_REMEDY = ("typical cause: an integrator (or an undamped resonance) in a weight; remedy: "
@@ -38,25 +68,106 @@ def _fmt(lam) -> str:
             f"{abs(lam.imag) / (2 * np.pi):.3g} Hz)")
 
 
-def _rank_deficient(M, tol):
-    sv = np.linalg.svd(M, compute_uv=False)
-    return sv.size == 0 or sv[-1] <= tol * max(sv[0], np.finfo(float).tiny)
+def _radius(*mats) -> float:
+    """Largest spectral radius of the square matrices given (0 for empty ones)."""
+    return max([float(np.max(np.abs(np.linalg.eigvals(M)))) for M in mats if M.size] + [0.0])
 
 
-def _hautus_fail(A, M, lam, side, tol):
-    """Hautus test: side 'right' -> [A - lam I, M], 'below' -> [A - lam I; M].
+def fixed_modes(A, B, *, match_tol: float = match_tol_default, trials: int = 2):
+    """The eigenvalues of A that no state feedback ``A - B F`` can move: the uncontrollable
+    modes of (A, B) (Wonham 1967; Zhou, Doyle and Glover, Thm. 3.4).
 
-    ``M`` is rescaled to the norm of ``A - lam I`` first (the rank does not change), so the
-    relative threshold does not depend on the units of the inputs or outputs.
+    Two feedbacks ``F`` drawn from ``default_rng(0)`` and scaled to the data (``||B F|| ~
+    rho``) move every controllable mode by an amount of the order of rho; an uncontrollable one
+    is an eigenvalue of every ``A - B F``, computed there as accurately as in A. Eigenvalues
+    do not depend on the coordinates, so neither does the verdict.
+
+    Parameters
+    ----------
+    A : ndarray, shape (n, n)
+    B : ndarray, shape (n, m)
+    match_tol : float
+        An eigenvalue of A is fixed when every ``A - B F`` has one within ``match_tol * rho``.
+    trials : int
+        Number of random feedbacks.
+
+    Returns
+    -------
+    ndarray
+        The fixed eigenvalues of A (complex).
     """
     n = A.shape[0]
-    P = A - lam * np.eye(n)
-    pn = np.linalg.norm(P, 2)
-    mn = np.linalg.norm(M, 2) if M.size else 0.0
-    if mn > 0 and pn > 0:
-        M = M * (pn / mn)
-    P = np.hstack([P, M]) if side == "right" else np.vstack([P, M])
-    return _rank_deficient(P, tol)
+    lam = np.linalg.eigvals(A)
+    if n == 0 or B.size == 0 or not np.any(B):
+        return lam
+    rho = max(_radius(A), np.finfo(float).tiny)
+    rng = np.random.default_rng(0)
+    bn = np.linalg.norm(B, 2)
+    keep = np.ones(lam.size, dtype=bool)
+    for _ in range(trials):
+        F = rng.standard_normal((B.shape[1], n)) * (rho / (bn * np.sqrt(n)))
+        mu = np.linalg.eigvals(A - B @ F)
+        keep &= np.array([np.min(np.abs(mu - x)) <= match_tol * rho for x in lam])
+    return lam[keep]
+
+
+def stabilizability_margin(A, B, *, axis_tol: float = axis_tol_default,
+                           match_tol: float = match_tol_default):
+    """Stabilizability of (A, B): its uncontrollable modes must be stable.
+
+    Returns
+    -------
+    margin : float
+        ``min(-Re l / max(|l|, axis_tol * rho))`` over the uncontrollable modes ``l`` (``inf``
+        when (A, B) is controllable): the relative stability of the worst one; small positive
+        values are near-failures.
+    stuck : ndarray
+        The uncontrollable modes at ``Re >= -axis_tol * rho`` (empty when stabilizable).
+    """
+    fixed = fixed_modes(A, B, match_tol=match_tol)
+    thr = axis_tol * max(_radius(A), np.finfo(float).tiny)
+    if not fixed.size:
+        return np.inf, fixed
+    margin = float(np.min(-fixed.real / np.maximum(np.abs(fixed), thr)))
+    return margin, fixed[fixed.real >= -thr]
+
+
+def axis_zero_margin(A, B, *, axis_tol: float = axis_tol_default,
+                     match_tol: float = match_tol_default):
+    """Uncontrollable modes of (A, B) on the imaginary axis (the invariant zeros of A3, A4).
+
+    With D12 = [0; I], the invariant zeros of (A, B2, C1, D12) are the unobservable modes of
+    ``(A - B2 C12, C11)``, i.e. the uncontrollable modes of its dual; A4 is the dual statement.
+
+    Returns
+    -------
+    margin : float
+        ``min |Re z| / max(|z|, axis_tol * rho)`` over those modes (``inf`` without any).
+    on_axis : ndarray
+        The ones with ``|Re z| <= axis_tol * rho``.
+    """
+    fixed = fixed_modes(A, B, match_tol=match_tol)
+    thr = axis_tol * max(_radius(A), np.finfo(float).tiny)
+    if not fixed.size:
+        return np.inf, fixed
+    margin = float(np.min(np.abs(fixed.real) / np.maximum(np.abs(fixed), thr)))
+    return margin, fixed[np.abs(fixed.real) <= thr]
+
+
+def _weakest_mode(A, M, modes, side, hautus_tol):
+    """The mode in ``modes`` least coupled to ``M`` (relative modal coupling), for messages."""
+    if len(modes) == 1:
+        return modes[0]
+    lam, W, V = sla.eig(A, left=True, right=True)
+    best, score = modes[0], np.inf
+    for mode in modes:
+        k = int(np.argmin(np.abs(lam - mode)))
+        vec = W[:, k] if side == "right" else V[:, k]
+        g = (np.linalg.norm(vec.conj() @ M) if side == "right" else np.linalg.norm(M @ vec))
+        s = g / max(np.linalg.norm(vec) * np.linalg.norm(M), np.finfo(float).tiny)
+        if s < score or (s <= hautus_tol and score > hautus_tol):
+            best, score = mode, s
+    return best
 
 
 def check_assumptions(A, B1, B2, C1, C2, *, m2: int, p2: int,
@@ -76,56 +187,62 @@ def check_assumptions(A, B1, B2, C1, C2, *, m2: int, p2: int,
     Returns
     -------
     dict
-        Margins found: the closest distance of a relevant eigenvalue to the axis (relative).
+        The margins of the tests that passed: ``a1_stabilizability_margin``,
+        ``a1_detectability_margin`` (relative stability of the worst uncontrollable or
+        unobservable mode; ``inf`` when there is none),
+        ``a3_axis_margin``, ``a4_axis_margin`` (relative damping of the invariant zero closest
+        to the axis; ``inf`` without finite zeros). Small positive values are near-failures.
     """
     n = A.shape[0]
-    out = {}
+    out: dict = {}
     if n == 0:
         return out
-    scale = max(np.linalg.norm(A, 1), np.finfo(float).tiny)
-    lam = np.linalg.eigvals(A)
-    thr = axis_tol * scale
-    for mode in lam[lam.real >= -thr]:
+    thr = axis_tol * max(_radius(A), np.finfo(float).tiny)
+    margin, stuck = stabilizability_margin(A, B2, axis_tol=axis_tol)
+    if stuck.size:
+        mode = _weakest_mode(A, B2, list(stuck) or list(np.linalg.eigvals(A)), "right",
+                             hautus_tol)
         on_axis = abs(mode.real) <= thr
         where = "mode on the imaginary axis" if on_axis else "unstable mode"
-        if _hautus_fail(A, B2, mode, "right", hautus_tol):
-            hint = ("a weight driven only by w is like this; " + _WEIGHT_REMEDY
-                    if on_axis else "remedy: make sure an actuator reaches this mode (check "
-                    "the control input matrix B2)")
-            raise AssumptionError(
-                "A1", f"(A, B2) is not stabilizable: the {where} at {_fmt(mode)} cannot be "
-                f"moved by the controls u (Hautus test); {hint}")
-        if _hautus_fail(A, C2, mode, "below", hautus_tol):
-            hint = ("a weight on a performance output is like this; " + _WEIGHT_REMEDY
-                    if on_axis else "remedy: measure this mode (check the measurement matrix "
-                    "C2), or remove the unstable state if it is a modelling artefact")
-            raise AssumptionError(
-                "A1", f"(C2, A) is not detectable: the {where} at {_fmt(mode)} is not seen "
-                f"by the measurements y (Hautus test); {hint}")
+        hint = ("a weight driven only by w is like this; " + _WEIGHT_REMEDY
+                if on_axis else "remedy: make sure an actuator reaches this mode (check "
+                "the control input matrix B2)")
+        raise AssumptionError(
+            "A1", f"(A, B2) is not stabilizable: the {where} at {_fmt(mode)} cannot be "
+            f"moved by the controls u (fixed-mode test); {hint}")
+    out["a1_stabilizability_margin"] = margin
+    margin, stuck = stabilizability_margin(A.T, C2.T, axis_tol=axis_tol)
+    if stuck.size:
+        mode = _weakest_mode(A, C2, list(stuck) or list(np.linalg.eigvals(A)), "below",
+                             hautus_tol)
+        on_axis = abs(mode.real) <= thr
+        where = "mode on the imaginary axis" if on_axis else "unstable mode"
+        hint = ("a weight on a performance output is like this; " + _WEIGHT_REMEDY
+                if on_axis else "remedy: measure this mode (check the measurement matrix "
+                "C2), or remove the unstable state if it is a modelling artefact")
+        raise AssumptionError(
+            "A1", f"(C2, A) is not detectable: the {where} at {_fmt(mode)} is not seen "
+            f"by the measurements y (fixed-mode test); {hint}")
+    out["a1_detectability_margin"] = margin
     # A3: zeros of (A, B2, C1, D12) = unobservable modes of (A - B2 C12, C11)
-    p1 = C1.shape[0]
-    At = A - B2 @ C1[p1 - m2:, :]
-    C11 = C1[:p1 - m2, :]
-    sc3 = max(np.linalg.norm(At, 1), np.finfo(float).tiny)
-    lam3 = np.linalg.eigvals(At)
-    for z in lam3[np.abs(lam3.real) <= axis_tol * sc3]:
-        if C11.shape[0] == 0 or _hautus_fail(At, C11, z, "below", hautus_tol):
-            raise AssumptionError(
-                "A3", f"(A, B2, C1, D12) has an invariant zero on the imaginary axis at "
-                f"{_fmt(z)}: the controls cannot reach the performance outputs at that "
-                f"frequency; {_WEIGHT_REMEDY} (here: a weight on z or on u)")
-    # A4: zeros of (A, B1, C2, D21) = uncontrollable modes of (A - B12 C2, B11)
-    m1 = B1.shape[1]
-    Ah = A - B1[:, m1 - p2:] @ C2
-    B11 = B1[:, :m1 - p2]
-    sc4 = max(np.linalg.norm(Ah, 1), np.finfo(float).tiny)
-    lam4 = np.linalg.eigvals(Ah)
-    for z in lam4[np.abs(lam4.real) <= axis_tol * sc4]:
-        if B11.shape[1] == 0 or _hautus_fail(Ah, B11, z, "right", hautus_tol):
-            raise AssumptionError(
-                "A4", f"(A, B1, C2, D21) has an invariant zero on the imaginary axis at "
-                f"{_fmt(z)}: the exogenous inputs do not reach the measurements at that "
-                f"frequency; {_WEIGHT_REMEDY} (here: a disturbance or noise weight on w)")
-    out["a3_axis_distance"] = float(np.min(np.abs(lam3.real)) / sc3) if lam3.size else np.inf
-    out["a4_axis_distance"] = float(np.min(np.abs(lam4.real)) / sc4) if lam4.size else np.inf
+    p1, m1 = C1.shape[0], B1.shape[1]
+    margin, zeros = axis_zero_margin((A - B2 @ C1[p1 - m2:, :]).T, C1[:p1 - m2, :].T,
+                                     axis_tol=axis_tol)
+    if zeros.size:
+        raise AssumptionError(
+            "A3", f"(A, B2, C1, D12) has an invariant zero on the imaginary axis at "
+            f"{_fmt(zeros[np.argmin(np.abs(zeros.real))])}: the controls cannot reach the "
+            f"performance outputs at that frequency; {_WEIGHT_REMEDY} (here: a weight on z or "
+            "on u)")
+    out["a3_axis_margin"] = margin
+    # A4 (dual): zeros of (A, B1, C2, D21) = uncontrollable modes of (A - B12 C2, B11)
+    margin, zeros = axis_zero_margin(A - B1[:, m1 - p2:] @ C2, B1[:, :m1 - p2],
+                                     axis_tol=axis_tol)
+    if zeros.size:
+        raise AssumptionError(
+            "A4", f"(A, B1, C2, D21) has an invariant zero on the imaginary axis at "
+            f"{_fmt(zeros[np.argmin(np.abs(zeros.real))])}: the exogenous inputs do not reach "
+            f"the measurements at that frequency; {_WEIGHT_REMEDY} (here: a disturbance or "
+            "noise weight on w)")
+    out["a4_axis_margin"] = margin
     return out

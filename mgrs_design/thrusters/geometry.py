@@ -26,7 +26,7 @@ __all__ = [
     "Cluster", "ThrusterGeometry", "load_geometry", "default_geometry_path",
     "configuration_matrix", "configuration_matrix_from_arrays", "row_l1_norms",
     "surface_distance", "plume_leaves_body", "THRUSTERS_PER_CLUSTER", "CLUSTER_COUNT",
-    "ThrusterConfig", "thruster_config", "load_thruster_config",
+    "ThrusterConfig", "thruster_config", "load_thruster_config", "wrench_rank",
 ]
 
 THRUSTERS_PER_CLUSTER = 3
@@ -248,8 +248,22 @@ def load_thruster_config(geometry_path: str | Path | None = None,
 
 
 # -- file layer ----------------------------------------------------------------------------------
+def wrench_rank(config_matrix, length_scale_m: float, *, rank_rtol: float = 1e-9) -> int:
+    """Rank of the configuration matrix, independent of the unit of length.
+
+    The torque rows (N m per N) are divided by ``length_scale_m`` so that every entry is a
+    dimensionless number of order one; a singular value counts when it exceeds ``rank_rtol``
+    times the largest (default 1e-9: a lever-arm combination cancelling to a billionth of the
+    body size is taken as exact).
+    """
+    A = np.array(config_matrix, dtype=float)
+    A[3:] /= float(length_scale_m)
+    sv = np.linalg.svd(A, compute_uv=False)
+    return int(np.sum(sv > rank_rtol * sv[0])) if sv.size and sv[0] > 0 else 0
+
+
 def load_geometry(path: str | Path | None = None, *,
-                  surface_rtol: float = 1e-3) -> ThrusterGeometry:
+                  surface_rtol: float = 1e-3, rank_rtol: float = 1e-9) -> ThrusterGeometry:
     """Load and validate a thruster geometry file (default ``weights/thrusters.toml``).
 
     Parameters
@@ -258,6 +272,8 @@ def load_geometry(path: str | Path | None = None, *,
     surface_rtol : float
         A mounting point is on the body when its distance to the surface is at most
         ``surface_rtol`` times the smallest half edge (default 1e-3: 0.275 mm for MGRS).
+    rank_rtol : float
+        Relative singular-value threshold of the rank-6 test (see :func:`wrench_rank`).
 
     Returns
     -------
@@ -268,7 +284,9 @@ def load_geometry(path: str | Path | None = None, *,
     InputError
         Naming the file and key: unknown key, a thruster inside (or away from) the body, a zero or
         non-finite plume direction, a plume aimed into the body, a cluster without exactly three
-        thrusters, or not exactly three clusters.
+        thrusters, not exactly three clusters, or a layout whose configuration matrix has rank
+        below 6 (some force or torque direction cannot be produced at all: the allocator, the
+        thrust-noise levels of the weights and the simulator all need every direction).
     """
     path = Path(path) if path is not None else default_geometry_path()
     src = str(path)
@@ -325,4 +343,11 @@ def load_geometry(path: str | Path | None = None, *,
         clusters.append(Cluster(name, pos, tuple(plumes)))  # type: ignore[arg-type]
     clusters_t.done()
     top.done()
-    return ThrusterGeometry(src, size, com, tuple(clusters))  # type: ignore[arg-type]
+    geometry = ThrusterGeometry(src, size, com, tuple(clusters))  # type: ignore[arg-type]
+    rank = wrench_rank(configuration_matrix(geometry), geometry.length_scale_m,
+                       rank_rtol=rank_rtol)
+    if rank < 6:
+        raise InputError(src, "[clusters] position_m / plume_directions", "a layout whose 6 x "
+                         f"{len(geometry.labels)} configuration matrix has rank 6 (every force "
+                         "and torque direction reachable)", f"<rank {rank}>")
+    return geometry
