@@ -183,3 +183,30 @@ def test_brief_sigint_during_design_all_is_exit_130_one_line(root, delay_s):
     assert proc.returncode == 130, err
     lines = err.splitlines()
     assert len(lines) == 1 and "interrupted" in lines[0], lines
+
+
+@pytest.mark.parametrize("argv, delay_s", [
+    (("simulate", "--hours", "2", "--no-figures"), 2.5),
+    (("mc", "--samples", "400", "--no-figures"), 3.0),
+    (("check",), 2.0),
+])
+def test_brief_sigint_during_any_command_is_exit_130_one_line(root, tmp_path, argv, delay_s):
+    extra = ["--out", str(tmp_path / "out")] if argv[0] in ("simulate", "mc") else []
+    if argv[0] in ("mc", "check"):
+        extra += ["--root", str(root)]
+    else:
+        extra += ["--designs", str(root / "designs"), "--mission",
+                  str(root / "weights" / "mission.toml")]
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    proc = subprocess.Popen([sys.executable, "-m", "mgrs_design", *argv, *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True,
+                            cwd=root)
+    time.sleep(delay_s)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    if proc.returncode == 0:
+        pytest.skip("the run ended before the signal")
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err
+    assert proc.returncode == 130, err
+    lines = err.splitlines()
+    assert len(lines) == 1 and "interrupted" in lines[0], lines

@@ -168,3 +168,29 @@ def test_zhou_a3_near_failure_reaches_the_synthesis_diagnostics():
     res = hinfsyn(P, 1, 1)
     assert res.conditioning["a3_axis_margin"] == pytest.approx(1e-4, rel=1e-3)
     assert np.isfinite(res.gamma) and res.gamma > 0
+
+
+def _double_integrator(measure_position=True):
+    """x'' = w1 + u (a Jordan block at 0, A nilpotent), z = [x, u], y = x + w2 (or x' + w2:
+    then the position is a mode at s = 0 no measurement sees, and A1 fails)."""
+    A = np.array([[0.0, 1.0], [0.0, 0.0]])
+    B1 = np.array([[0.0, 0.0], [1.0, 0.0]])
+    B2 = np.array([[0.0], [1.0]])
+    C1 = np.array([[1.0, 0.0], [0.0, 0.0]])
+    C2 = np.array([[1.0, 0.0]]) if measure_position else np.array([[0.0, 1.0]])
+    return (A, B1, B2, C1, C2, np.zeros((2, 2)), np.array([[0.0], [1.0]]),
+            np.array([[0.0, 1.0]]), np.zeros((1, 1)))
+
+
+@pytest.mark.parametrize("seed", SEEDS[:4])
+def test_zhou_a1_double_integrator_in_any_coordinates(seed):
+    """A nilpotent A (no spectral radius to scale by): measured position passes, measured
+    velocity alone is refused as an undetectable mode on the axis at 0 rad/s."""
+    rng = np.random.default_rng(500 + seed)
+    good = _double_integrator()
+    for p in (good, _transform(rng, good)):
+        _check(p)
+    bad = _double_integrator(measure_position=False)
+    for p in (bad, _transform(rng, bad)):
+        with pytest.raises(AssumptionError, match=r"A1: \(C2, A\) is not detectable.*0 rad/s"):
+            _check(p)

@@ -48,9 +48,9 @@ __all__ = ["check_assumptions", "axis_tol_default", "hautus_tol_default",
 #: A closed-loop eigenvalue or an invariant zero counts as on the imaginary axis (or, for A1,
 #: as not stabilized) when ``|Re| <= axis_tol * rho``, ``rho`` the spectral radius of the data.
 axis_tol_default = 1e-9
-#: An eigenvalue of A is a fixed mode when every random feedback loop has one within
-#: ``match_tol * rho`` (rounding moves it by about ``eps * cond * rho``; feedback moves a
-#: controllable mode by about ``rho``).
+#: An eigenvalue ``x`` is a fixed mode when every random feedback loop has one within
+#: ``match_tol * max(|x|, 1e-3 rho)`` (rounding moves it by about ``eps * cond * |x|``;
+#: feedback moves a controllable mode by a sizeable fraction of itself).
 match_tol_default = 1e-6
 #: Kept for the call signature of :func:`~mgrs_design.hinf.synthesis.hinfsyn`: a mode whose
 #: relative modal coupling ``|w^H B| / (|w| |B|)`` is below it is the one a failing A1 message
@@ -73,42 +73,62 @@ def _radius(*mats) -> float:
     return max([float(np.max(np.abs(np.linalg.eigvals(M)))) for M in mats if M.size] + [0.0])
 
 
+def _scale(A) -> float:
+    """The frequency scale of A: its spectral radius (a similarity invariant). When that is
+    below ``sqrt(eps) ||A||``, A is dominated by a nilpotent part (a chain of integrators,
+    similar to any multiple of itself, whose computed eigenvalues scatter by about
+    ``sqrt(eps) ||A||``): then 1e-3 of its 2-norm; 1 for A = 0."""
+    rho = _radius(A)
+    nrm = float(np.linalg.norm(A, 2)) if A.size else 0.0
+    if rho > np.sqrt(np.finfo(float).eps) * nrm:
+        return rho
+    return 1e-3 * nrm if nrm > 0 else 1.0
+
+
 def fixed_modes(A, B, *, match_tol: float = match_tol_default, trials: int = 2):
     """The eigenvalues of A that no state feedback ``A - B F`` can move: the uncontrollable
     modes of (A, B) (Wonham 1967; Zhou, Doyle and Glover, Thm. 3.4).
 
     Two feedbacks ``F`` drawn from ``default_rng(0)`` and scaled to the data (``||B F|| ~
-    rho``) move every controllable mode by an amount of the order of rho; an uncontrollable one
-    is an eigenvalue of every ``A - B F``, computed there as accurately as in A. Eigenvalues
-    do not depend on the coordinates, so neither does the verdict.
+    rho``) move every controllable mode by an amount of the order of rho, differently in each
+    loop; an uncontrollable one is an eigenvalue of both ``A - B F``, where it is simple and
+    computed accurately even when it belongs to a Jordan block of A. Eigenvalues do not depend
+    on the coordinates, so neither does the verdict.
 
     Parameters
     ----------
     A : ndarray, shape (n, n)
     B : ndarray, shape (n, m)
     match_tol : float
-        An eigenvalue of A is fixed when every ``A - B F`` has one within ``match_tol * rho``.
+        An eigenvalue ``x`` of the first loop is fixed when every other loop has one within
+        ``match_tol * max(|x|, 1e-3 rho)`` (relative: slow modes move little in absolute
+        terms).
     trials : int
         Number of random feedbacks.
 
     Returns
     -------
     ndarray
-        The fixed eigenvalues of A (complex).
+        The fixed eigenvalues (complex), as computed in the first loop.
     """
     n = A.shape[0]
     lam = np.linalg.eigvals(A)
     if n == 0 or B.size == 0 or not np.any(B):
         return lam
-    rho = max(_radius(A), np.finfo(float).tiny)
+    rho = _scale(A)
     rng = np.random.default_rng(0)
     bn = np.linalg.norm(B, 2)
-    keep = np.ones(lam.size, dtype=bool)
-    for _ in range(trials):
+    spectra = []
+    for _ in range(max(int(trials), 2)):
         F = rng.standard_normal((B.shape[1], n)) * (rho / (bn * np.sqrt(n)))
-        mu = np.linalg.eigvals(A - B @ F)
-        keep &= np.array([np.min(np.abs(mu - x)) <= match_tol * rho for x in lam])
-    return lam[keep]
+        spectra.append(np.linalg.eigvals(A - B @ F))
+    # a fixed mode is a simple eigenvalue of the loops even where it sits in a Jordan block
+    # of A (whose computed eigenvalues then scatter by sqrt(eps)): take it from the loops
+    first, others = spectra[0], spectra[1:]
+    floor = 1e-3 * rho          # a fixed mode at (or rounding off) 0
+    keep = [x for x in first
+            if all(np.min(np.abs(mu - x)) <= match_tol * max(abs(x), floor) for mu in others)]
+    return np.array(keep, dtype=complex)
 
 
 def stabilizability_margin(A, B, *, axis_tol: float = axis_tol_default,
@@ -125,7 +145,7 @@ def stabilizability_margin(A, B, *, axis_tol: float = axis_tol_default,
         The uncontrollable modes at ``Re >= -axis_tol * rho`` (empty when stabilizable).
     """
     fixed = fixed_modes(A, B, match_tol=match_tol)
-    thr = axis_tol * max(_radius(A), np.finfo(float).tiny)
+    thr = axis_tol * _scale(A)
     if not fixed.size:
         return np.inf, fixed
     margin = float(np.min(-fixed.real / np.maximum(np.abs(fixed), thr)))
@@ -147,7 +167,7 @@ def axis_zero_margin(A, B, *, axis_tol: float = axis_tol_default,
         The ones with ``|Re z| <= axis_tol * rho``.
     """
     fixed = fixed_modes(A, B, match_tol=match_tol)
-    thr = axis_tol * max(_radius(A), np.finfo(float).tiny)
+    thr = axis_tol * _scale(A)
     if not fixed.size:
         return np.inf, fixed
     margin = float(np.min(np.abs(fixed.real) / np.maximum(np.abs(fixed), thr)))
@@ -197,7 +217,7 @@ def check_assumptions(A, B1, B2, C1, C2, *, m2: int, p2: int,
     out: dict = {}
     if n == 0:
         return out
-    thr = axis_tol * max(_radius(A), np.finfo(float).tiny)
+    thr = axis_tol * _scale(A)
     margin, stuck = stabilizability_margin(A, B2, axis_tol=axis_tol)
     if stuck.size:
         mode = _weakest_mode(A, B2, list(stuck) or list(np.linalg.eigvals(A)), "right",
