@@ -173,9 +173,9 @@ def test_brief_sigint_during_design_all_is_exit_130_one_line(root, delay_s):
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
     proc = subprocess.Popen([sys.executable, "-m", "mgrs_design", "design", "all", "--dry-run",
                              "--root", str(root)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, env=env, text=True)
+                            stderr=subprocess.PIPE, env=env, text=True, start_new_session=True)
     time.sleep(delay_s)
-    proc.send_signal(signal.SIGINT)
+    os.killpg(proc.pid, signal.SIGINT)      # as a terminal's Ctrl-C: the whole process group
     out, err = proc.communicate(timeout=120)
     if proc.returncode == 0:                # finished before the signal: nothing to check
         pytest.skip("the run ended before the signal")
@@ -188,6 +188,7 @@ def test_brief_sigint_during_design_all_is_exit_130_one_line(root, delay_s):
 @pytest.mark.parametrize("argv, delay_s", [
     (("simulate", "--hours", "2", "--no-figures"), 2.5),
     (("mc", "--samples", "400", "--no-figures"), 3.0),
+    (("mc", "--samples", "600", "--jobs", "2", "--no-figures"), 4.0),   # worker processes
     (("check",), 2.0),
 ])
 def test_brief_sigint_during_any_command_is_exit_130_one_line(root, tmp_path, argv, delay_s):
@@ -200,9 +201,9 @@ def test_brief_sigint_during_any_command_is_exit_130_one_line(root, tmp_path, ar
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
     proc = subprocess.Popen([sys.executable, "-m", "mgrs_design", *argv, *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True,
-                            cwd=root)
+                            cwd=root, start_new_session=True)
     time.sleep(delay_s)
-    proc.send_signal(signal.SIGINT)
+    os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=300)
     if proc.returncode == 0:
         pytest.skip("the run ended before the signal")

@@ -150,8 +150,17 @@ def run_chunks(family: ClosedLoopFamily, samples: Samples, *, executor: str = "l
             pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"),
                                           initializer=_ignore_sigint)
             try:
-                futs = {pool.submit(_evaluate_chunk, family, samples[a:b], options): k
-                        for k, (a, b) in enumerate(bounds)}
+                # the workers are spawned by the first submit: with SIGINT blocked meanwhile
+                # they start with it blocked (a Ctrl-C to the process group then cannot hit a
+                # worker still importing, before its initializer), and the parent receives a
+                # Ctrl-C of that moment as soon as the mask is restored
+                import signal
+                mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+                try:
+                    futs = {pool.submit(_evaluate_chunk, family, samples[a:b], options): k
+                            for k, (a, b) in enumerate(bounds)}
+                finally:
+                    signal.pthread_sigmask(signal.SIG_SETMASK, mask)
                 for fut in cf.as_completed(futs):
                     done(futs[fut], fut.result())
             except BaseException:
