@@ -34,6 +34,7 @@ import sys
 from pathlib import Path
 
 from ..errors import ArtifactError
+from ._argtypes import relative_tolerance
 
 __all__ = ["register", "run", "check_design", "design_failures", "GAMMA_RTOL_DEFAULT",
            "DISCRETE_RTOL_DEFAULT"]
@@ -59,7 +60,7 @@ def register(subparsers) -> None:
                               "is corrupt.")
     p.add_argument("--root", default=".", help="repository root holding weights/ and designs/ (default: the current "
                         "directory)")
-    p.add_argument("--gamma-rtol", type=float, default=GAMMA_RTOL_DEFAULT,
+    p.add_argument("--gamma-rtol", type=relative_tolerance, default=GAMMA_RTOL_DEFAULT,
                    help="relative agreement of stored and recomputed norms "
                         f"(default {GAMMA_RTOL_DEFAULT:g})")
     p.add_argument("--rebuild", action="store_true",
