@@ -10,7 +10,7 @@ PYTEST_ARGS ?=
 # Small dense matrices on a shared 2-core machine: threaded BLAS only adds noise and overhead.
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: venv designs test test-all bench check docs lint clean
+.PHONY: venv designs test test-all bench check docs lint clean sync-template
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -48,6 +48,12 @@ docs: venv
 	$(BIN)/mgrs-design simulate --hours 8 --seed 0 --controller json --out build/sim
 	cp build/sim/json/sim_*.png docs/figures/
 	$(BIN)/mgrs-design mc --samples 10000 --seed 0 --jobs 2 --search --lmi --out build/mc
+
+# The template of `mgrs-design init` carries copies of weights/*.toml (a wheel has no
+# repository); tests/test_project_init.py fails until they are byte-identical again.
+sync-template:
+	rm -f mgrs_design/data/project/weights/*.toml
+	cp weights/*.toml mgrs_design/data/project/weights/
 
 lint: venv
 	$(BIN)/lint-imports

@@ -29,6 +29,10 @@ Robustness                  ``box_from_mission``, ``draw_samples``, ``family_fro
                             ``certify_fraction``
 Validation simulator        ``simulate``, ``SimOptions``, ``SimResult``, ``run_from_artifacts``,
                             ``welch_asd``
+Project folders             ``find_root``, ``Project`` (``mgrs-design init DIR`` writes one)
+Tuning loop (notebooks)     ``load_project``, ``TuningProject``, ``TunedDesign``, ``WeightSpec``,
+                            ``weight``, ``makeweight``, ``compare``, ``Comparison``,
+                            ``register_figure``; on a given axis ``plot_sigma``, ``plot_weights``
 Errors                      ``MgrsError``, ``InputError``, ``AssumptionError``,
                             ``ConvergenceError``, ``CertificationError``, ``ArtifactError``
 
@@ -66,6 +70,10 @@ _API = {
     "robust": ["box_from_mission", "draw_samples", "family_from_design", "evaluate",
                "worst_case_search", "quadratic_stability", "certify_fraction"],
     "sim": ["simulate", "SimOptions", "SimResult", "run_from_artifacts", "welch_asd"],
+    "project": ["Project", "find_root"],
+    "tuning": ["load_project", "TuningProject", "TunedDesign", "WeightSpec", "weight",
+               "makeweight", "compare", "Comparison", "register_figure"],
+    "tuning_plots": ["plot_sigma", "plot_weights"],
 }
 _WHERE = {name: module for module, names in _API.items() for name in names}
 

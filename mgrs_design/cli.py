@@ -31,7 +31,7 @@ from .errors import ArtifactError, InputError
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
-COMMANDS = ("plant", "allocate", "design", "check", "mc", "simulate", "figures")
+COMMANDS = ("init", "plant", "allocate", "design", "check", "mc", "simulate", "figures")
 """Command modules, in the order ``--help`` lists them."""
 
 

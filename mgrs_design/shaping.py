@@ -52,7 +52,8 @@ import numpy as np
 from .config import Table, load_toml
 
 __all__ = [
-    "Section", "Weight", "LoopWeights", "load_weights", "LOOP_AXES", "named_levels",
+    "Section", "Weight", "LoopWeights", "load_weights", "loop_weights_from_data", "LOOP_AXES",
+    "named_levels",
     "parse_weight", "weight_matrices", "weight_response",
     "LEVEL_NAMES", "LINE_LEVEL_NAMES", "line_asd",
 ]
@@ -559,8 +560,14 @@ def load_weights(path: str | Path, mission, row_norms: Sequence[float], *,
     InputError
         For any malformed weight (naming file, table and key).
     """
-    src = str(path)
-    top = Table(src, "", load_toml(path))
+    return loop_weights_from_data(load_toml(path), str(path), mission, row_norms, loop=loop)
+
+
+def loop_weights_from_data(data: Mapping, source: str, mission, row_norms: Sequence[float], *,
+                           loop: str | None = None) -> LoopWeights:
+    """:func:`load_weights` on an already parsed weight file (``data``, named ``source``)."""
+    src = str(source)
+    top = Table(src, "", data)
     name = top.string("loop", choices=tuple(LOOP_AXES))
     if loop is not None and name != loop:
         raise top.fail("loop", f"{loop!r} (this file is read for the {loop} loop)", name)

@@ -19,7 +19,11 @@ printing.
 
 from __future__ import annotations
 
-import casadi as ca
+try:
+    import casadi as ca
+except ModuleNotFoundError:          # an optional dependency: the core runs without it
+    raise ModuleNotFoundError("mgrs_design.models.nonlinear needs CasADi: install "
+                              "mgrs-design[opt]", name="casadi") from None
 import numpy as np
 
 __all__ = [

@@ -20,6 +20,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..errors import InputError
 from .feasibility import _scaled, box_vertices, smallest_t_max, wrench_scales
 from .geometry import Cluster, ThrusterGeometry, configuration_matrix
 
@@ -94,7 +95,11 @@ def optimize_layout(geometry: ThrusterGeometry, lower, upper, t_min: float, *,
         The LP-certified result; if IPOPT stops early its last iterate is still certified, and
         when that is worse than the start the starting layout is returned unchanged.
     """
-    import casadi as ca
+    try:
+        import casadi as ca
+    except ModuleNotFoundError:      # an optional dependency: the core runs without it
+        raise InputError("argument", "--optimize", "CasADi for the layout optimization "
+                         "(install mgrs-design[opt])", "<casadi not installed>") from None
 
     A0 = configuration_matrix(geometry)
     t_start, T_start = smallest_t_max(A0, lower, upper, t_min)
