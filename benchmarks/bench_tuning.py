@@ -1,0 +1,91 @@
+"""Benchmark of the Python tuning loop: a redesign against the bare synthesis call it wraps.
+
+Run: ``.venv/bin/python benchmarks/bench_tuning.py [--repeat N] [--loops pitch,roll_yaw,...]``
+
+For each loop, after a small weight edit (W_u scaled by 1.05), the median over ``--repeat`` runs
+of
+
+* ``synth cold``: :func:`mgrs_design.hinf.hinfsyn` on the edited generalized plant (built once,
+  outside the timing): the anchor every ratio is taken against, run in the same process;
+* ``synth warm``: the same call with ``gamma_max = 1.05 x`` the previous design's gamma (the
+  only bound the engine's bisection accepts: an upper end; the lower end stays the Parrott
+  bound, so the bracket is not closed from below);
+* ``redesign cold`` / ``redesign warm``: :meth:`mgrs_design.tuning.TuningProject.design`, i.e.
+  building the weights from their specs, the generalized plants, synthesis, certification
+  (closed-loop norm and stability) and the loop analysis (bandwidths, lower bound, N_rate);
+  ``around`` is ``redesign cold - synth cold``, everything that is not synthesis.
+
+Printed as ratios to ``synth cold`` (and the absolute seconds for orientation). BLAS is limited
+to one thread, as in the library calls.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import statistics  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from threadpoolctl import threadpool_limits  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _median_time(fn, repeat: int) -> tuple[float, object]:
+    times, out = [], None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times), out
+
+
+def bench_loop(proj, loop: str, repeat: int) -> dict:
+    from mgrs_design.hinf import hinfsyn
+    from mgrs_design.interconnect import generalized_plant, partition
+
+    base = proj.design(loop)
+    edited = proj.with_weight(loop, "w_u", proj.weight(loop, "w_u").scaled(1.05))
+    inp = edited.inputs(loop)
+    part = partition(loop)
+    P = generalized_plant(loop, inp.mission, inp.weights, delay=True)
+    args = (P, part["n_measurement"], part["n_control"])
+    with threadpool_limits(limits=1, user_api="blas"):
+        t_cold, r_cold = _median_time(lambda: hinfsyn(*args), repeat)
+        t_warm, r_warm = _median_time(
+            lambda: hinfsyn(*args, gamma_max=base.gamma * 1.05), repeat)
+    t_rc, d_cold = _median_time(lambda: edited.design(loop), repeat)
+    t_rw, d_warm = _median_time(lambda: edited.design(loop, warm_start=base), repeat)
+    return {"loop": loop, "synth_cold_s": t_cold, "synth_warm_s": t_warm,
+            "redesign_cold_s": t_rc, "redesign_warm_s": t_rw,
+            "tests_cold": len(r_cold.log), "tests_warm": len(r_warm.log),
+            "gamma_cold": d_cold.gamma, "gamma_warm": d_warm.gamma, "warm_used": d_warm.warm}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--loops", default="pitch,roll_yaw,drag_free")
+    args = ap.parse_args(argv)
+    import mgrs_design as mg
+
+    proj = mg.load_project(ROOT)
+    print(f"{'loop':10} {'synth cold':>11} {'warm/cold':>10} {'redesign/synth':>15} "
+          f"{'warm redesign/synth':>20} {'around/synth':>13} {'tests c/w':>10} {'gamma c/w':>17}")
+    for loop in args.loops.split(","):
+        r = bench_loop(proj, loop, args.repeat)
+        c = r["synth_cold_s"]
+        print(f"{loop:10} {c:10.3f}s {r['synth_warm_s'] / c:10.2f} "
+              f"{r['redesign_cold_s'] / c:15.2f} {r['redesign_warm_s'] / c:20.2f} "
+              f"{(r['redesign_cold_s'] - c) / c:13.2f} "
+              f"{r['tests_cold']:>4}/{r['tests_warm']:<5} "
+              f"{r['gamma_cold']:.5f}/{r['gamma_warm']:.5f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
