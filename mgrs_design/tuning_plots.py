@@ -45,6 +45,8 @@ def plot_sigma(ax, *designs, labels: Sequence[str] | None = None, freqs_hz=None,
     show_weight : bool
         Also draw ``1 / |w_p|`` of each design (dotted).
     """
+    from threadpoolctl import threadpool_limits
+
     from .analysis import sigma
 
     if not designs:
@@ -54,9 +56,11 @@ def plot_sigma(ax, *designs, labels: Sequence[str] | None = None, freqs_hz=None,
     f = np.asarray(design_grid_hz(designs[0]) if freqs_hz is None else freqs_hz, dtype=float)
     for i, (d, label) in enumerate(zip(designs, labels)):
         color = f"C{i}"
-        S, T, _ = d.loop_transfers()
-        ax.loglog(f, sigma(S, f)[:, 0], color=color, label=f"{label}: S_o")
-        ax.loglog(f, sigma(T, f)[:, 0], color=color, ls="--", label=f"{label}: T_o")
+        with threadpool_limits(limits=1, user_api="blas"):      # as the CLI: scoped, one thread
+            S, T, _ = d.loop_transfers()
+            s_max, t_max = sigma(S, f)[:, 0], sigma(T, f)[:, 0]
+        ax.loglog(f, s_max, color=color, label=f"{label}: S_o")
+        ax.loglog(f, t_max, color=color, ls="--", label=f"{label}: T_o")
         if show_weight:
             ax.loglog(f, 1.0 / d.weights.w_p.magnitude(f), color=color, ls=":",
                       label=f"{label}: 1/|w_p|")

@@ -163,3 +163,24 @@ def test_plots_draw_on_the_given_axis(base):
     # the drawn weight is the weight's magnitude
     line = ax2.get_lines()[3]
     np.testing.assert_allclose(line.get_ydata(), base.weights.w_u.magnitude(line.get_xdata()))
+
+
+def test_redesign_runs_with_one_blas_thread_and_restores_the_callers_limit(proj):
+    """The CLI's single-thread BLAS rule holds for library calls, scoped to the call."""
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    from mgrs_design.hinf import hinfsyn
+
+    seen = []
+
+    def spy(*args, **kw):
+        seen.append([p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"])
+        return hinfsyn(*args, **kw)
+
+    with threadpool_limits(limits=2, user_api="blas"):
+        before = [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+        proj.design("pitch", hinfsyn=spy)
+        after = [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+    assert 2 in before                                     # the caller's own limit took hold
+    assert seen and all(n == 1 for n in seen[0])
+    assert after == before
