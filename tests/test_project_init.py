@@ -85,3 +85,16 @@ def test_init_loads_as_a_valid_mission(tmp_path):
     init_project(tmp_path / "m")
     for loop in ("drag_free", "pitch", "roll_yaw"):
         assert load_inputs(loop, tmp_path / "m").weights.loop == loop
+
+
+def test_init_readme_python_block_runs_in_the_new_folder(tmp_path, monkeypatch, capsys):
+    """The README that init writes shows Python code; it runs as written inside the folder."""
+    import re
+
+    init_project(tmp_path / "m")
+    monkeypatch.chdir(tmp_path / "m")
+    text = (tmp_path / "m" / "README.md").read_text()
+    [block] = re.findall(r"^```python\n(.*?)^```", text, flags=re.S | re.M)
+    exec(compile(block, "README.md", "exec"), {})
+    assert "S bandwidth [Hz]" in capsys.readouterr().out
+    assert list((tmp_path / "m" / "designs").iterdir()) == []      # the snippet writes nothing
