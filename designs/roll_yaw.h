@@ -27,7 +27,7 @@ typedef MGRS_REAL mgrs_real;
 #define MGRS_ROLL_YAW_NU 2
 #define MGRS_ROLL_YAW_DT 0.2
 #define MGRS_ROLL_YAW_DELAY_SAMPLES 1
-#define MGRS_ROLL_YAW_INPUTS_SHA256 "aea3d9dfaa5c711b42c244b9d4949829b447624df97820326dc2d8727ae53eea"
+#define MGRS_ROLL_YAW_INPUTS_SHA256 "b37f93289b669f863e9ca63416268fed5a5bcc4036dc6cb13574b787f3d24fd0"
 #define MGRS_ROLL_YAW_COEFFS_SHA256 "2e8adc45a3d3a9de9db86da793256feb2dfbff3572e304fdb398e074017cea93"
 
 typedef struct { mgrs_real x[MGRS_ROLL_YAW_NX]; } mgrs_roll_yaw_state;

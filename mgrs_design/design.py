@@ -207,7 +207,7 @@ def synthesize(inputs: DesignInputs, *, hinfsyn: Callable | None = None,
     loop, mission, weights = inputs.loop, inputs.mission, inputs.weights
     P = generalized_plant(loop, mission, weights, delay=True)
     P_nodelay = generalized_plant(loop, mission, weights, delay=False)
-    part = partition(loop)
+    part = partition(loop, sensitivity=weights.w_s is not None)
     res = hinfsyn(P, part["n_measurement"], part["n_control"], **hinf_options)
     K = scaled_realization(res.K)
     CL = P.lft(K, part["n_control"], part["n_measurement"])  # our own closure, eq. (22)/(28)
@@ -270,8 +270,9 @@ def artifact_document(result: DesignResult, *, version: str | None = None) -> di
 
     inp = result.inputs
     loop, mission = inp.loop, inp.mission
-    names = signal_names(loop)
-    part = partition(loop)
+    sens = inp.weights.w_s is not None
+    names = signal_names(loop, sensitivity=sens)
+    part = partition(loop, sensitivity=sens)
     dt = loop_dt(mission, loop)
     K = _abcd(result.K)
     Kd = controller_discrete(K["A"], K["B"], K["C"], K["D"], dt,
@@ -304,7 +305,23 @@ def artifact_document(result: DesignResult, *, version: str | None = None) -> di
                        "version": version or __version__},
     }
     doc["metrics"].update(verify_discrete_loop(doc))
+    doc["metrics"].update(_margins_and_index(result, doc))
     return doc
+
+
+def _margins_and_index(result: DesignResult, doc: dict) -> dict:
+    """``margins`` (:func:`mgrs_design.margins.margin_metrics`), their worst figures, and the
+    in-band index of the ``z_e`` rows (:func:`mgrs_design.performance.in_band_index`)."""
+    from .margins import freqresp_hz, margin_metrics, margin_summary
+    from .performance import in_band_index
+
+    names = signal_names(result.inputs.loop, sensitivity=result.inputs.weights.w_s is not None)
+    margins = margin_metrics(doc)
+    idx = in_band_index(freqresp_hz(_abcd(result.CL)), range(len(names["measurement"])),
+                        names["performance"], result.inputs.mission.requirements.band_hz,
+                        weight=result.inputs.weights.w_p.magnitude,
+                        peak_frequency_hz=result.peak_frequency_hz)
+    return {"margins": margins, **margin_summary(margins), **idx}
 
 
 def write_design_files(doc: dict, root: str | Path = ".") -> tuple[Path, Path]:

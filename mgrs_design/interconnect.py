@@ -42,10 +42,11 @@ _CONTROL = {"drag_free": ("u_Tx", "u_Ty", "u_Tz"), "pitch": ("M_x",), "roll_yaw"
 _UNITS = {"drag_free": ("m", "m/s^2"), "pitch": ("rad", "N m"), "roll_yaw": ("rad", "N m")}
 
 
-def signal_names(loop: str) -> dict[str, tuple[str, ...]]:
+def signal_names(loop: str, *, sensitivity: bool = False) -> dict[str, tuple[str, ...]]:
     """Names of the loop's signals: exogenous, performance, control, measurement.
 
     Also ``controller_inputs`` / ``controller_outputs`` with units, e.g. ``"r_cx [m]"``.
+    ``sensitivity``: the weights have a ``w_s`` (performance outputs ``z_s_<y>`` last).
     """
     _check_loop(loop)
     y, u = _SENSED[loop], _CONTROL[loop]
@@ -55,15 +56,17 @@ def signal_names(loop: str) -> dict[str, tuple[str, ...]]:
     if loop == "roll_yaw":
         z += tuple(f"z_edot_{s}" for s in y)
     z += tuple(f"z_u_{a}" for a in LOOP_AXES[loop])
+    if sensitivity:
+        z += tuple(f"z_s_{s}" for s in y)
     uy, uu = _UNITS[loop]
     return {"exogenous": d + n, "performance": z, "control": u, "measurement": y,
             "controller_inputs": tuple(f"{s} [{uy}]" for s in y),
             "controller_outputs": tuple(f"{c} [{uu}]" for c in u)}
 
 
-def partition(loop: str) -> dict[str, int]:
+def partition(loop: str, *, sensitivity: bool = False) -> dict[str, int]:
     """``n_exogenous``, ``n_performance``, ``n_control``, ``n_measurement`` of the loop's P."""
-    names = signal_names(loop)
+    names = signal_names(loop, sensitivity=sensitivity)
     return {"n_exogenous": len(names["exogenous"]), "n_performance": len(names["performance"]),
             "n_control": len(names["control"]), "n_measurement": len(names["measurement"])}
 
@@ -161,11 +164,14 @@ def loop_blocks(loop: str, mission, weights: LoopWeights, *, omega=None, omega_d
                                 [f"{v}_d{weights.w_pdot.derivatives}" for v in ytrue], zd)
                    if zd else []),
         "W_u": _diag_weight(weights.w_u, "W_u", list(u), zu),
+        # optional mixed-sensitivity term z_s = W_s y (see LoopWeights.w_s)
+        "W_s": (_diag_weight(weights.w_s, "W_s", list(y), [f"z_s_{v}" for v in y])
+                if weights.w_s is not None else []),
         "sum_input": [ct.summing_junction(inputs=[uf[i], dw[i]], output=a[i],
                                           name=f"sum_a_{i}") for i in range(m)],
         "sum_output": [ct.summing_junction(inputs=[ytrue[i], nw[i]], output=y[i],
                                            name=f"sum_y_{i}") for i in range(len(y))],
-        "names": names,
+        "names": signal_names(loop, sensitivity=weights.w_s is not None),
     }
 
 
@@ -195,7 +201,7 @@ def generalized_plant(loop: str, mission, weights: LoopWeights, *, omega=None, o
                     stiffness=stiffness, delay=delay)
     names = b["names"]
     syss = [b["plant_full"], b["lag"]] + ([b["delay"]] if b["delay"] is not None else [])
-    for key in ("W_d", "W_n", "W_p", "W_pdot", "W_u", "sum_input", "sum_output"):
+    for key in ("W_d", "W_n", "W_p", "W_pdot", "W_u", "W_s", "sum_input", "sum_output"):
         syss += b[key]
     inplist = list(names["exogenous"]) + list(names["control"])
     outlist = list(names["performance"]) + list(names["measurement"])
@@ -323,7 +329,7 @@ def generalized_plant_discrete(loop: str, mission, weights: LoopWeights, dt: flo
                            outputs=list(plant.output_labels), name="physical",
                            check_unused=False)
     syss = [_discrete_block(ct.ss(phys), dt, "zoh")]
-    for key in ("W_d", "W_n", "W_p", "W_pdot", "W_u"):
+    for key in ("W_d", "W_n", "W_p", "W_pdot", "W_u", "W_s"):
         syss += [_discrete_block(w, dt, "tustin") for w in b[key]]
     syss += b["sum_output"]
     inplist = list(names["exogenous"]) + u

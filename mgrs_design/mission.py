@@ -19,7 +19,7 @@ from .config import Table, load_toml
 __all__ = [
     "Mission", "Orbit", "Masses", "Inertia", "Stiffness", "TestMass", "Thrusters", "Delays",
     "Sampling", "Sensors", "Requirements", "MonteCarloRanges", "Envelope", "Environment",
-    "load_mission", "default_mission_path", "ARCSEC",
+    "load_mission", "default_mission_path", "ARCSEC", "MarginRequirements", "parse_margins",
 ]
 
 ARCSEC = math.pi / (180.0 * 3600.0)
@@ -196,6 +196,40 @@ class Environment:
 
 
 @dataclass(frozen=True)
+class MarginRequirements:
+    """Stability-margin requirements (``[margins]``, see :mod:`mgrs_design.margins`).
+
+    Attributes
+    ----------
+    gain_margin_db : float
+        Loop-at-a-time gain margin, the smaller of the upper and lower margins (dB).
+    phase_margin_deg : float
+        Loop-at-a-time phase margin (deg).
+    delay_margin_samples : float
+        Loop-at-a-time delay margin in controller samples of the loop.
+    disk_input_alpha : float
+        Balanced multivariable disk margin at the plant input (alpha, skew 0).
+    """
+
+    gain_margin_db: float
+    phase_margin_deg: float
+    delay_margin_samples: float
+    disk_input_alpha: float
+
+
+def parse_margins(t: Table) -> MarginRequirements:
+    """Read and validate the ``[margins]`` table (every key required, in range)."""
+    out = MarginRequirements(
+        gain_margin_db=t.number("gain_margin_db", nonnegative=True, max=60.0),
+        phase_margin_deg=t.number("phase_margin_deg", nonnegative=True, max=90.0),
+        delay_margin_samples=t.number("delay_margin_samples", nonnegative=True, max=1e4),
+        disk_input_alpha=t.number("disk_input_alpha", nonnegative=True, max=2.0),
+    )
+    t.done()
+    return out
+
+
+@dataclass(frozen=True)
 class Mission:
     """All mission parameters; see ``weights/mission.toml`` for the meaning of each field."""
 
@@ -213,6 +247,7 @@ class Mission:
     monte_carlo: MonteCarloRanges
     envelope: Envelope
     environment: Environment
+    margins: MarginRequirements | None = None
 
     @property
     def n(self) -> float:
@@ -398,7 +433,9 @@ def load_mission(path: str | Path | None = None) -> Mission:
         magnetic_torque_max_nm=t.number("magnetic_torque_max_nm", nonnegative=True),
     )
     t.done()
+    margins = parse_margins(top.table("margins"))
     top.done()
 
     return Mission(src, orbit, masses, inertia, stiffness, test_mass, thrusters, delays,
-                   sampling, sensors, requirements, monte_carlo, envelope, environment)
+                   sampling, sensors, requirements, monte_carlo, envelope, environment,
+                   margins)

@@ -520,6 +520,11 @@ class LoopWeights:
         Noise, performance and control weights, the same on every axis.
     w_pdot : Weight or None
         The roll/yaw acceleration weight of eq. (28); ``None`` for the other loops.
+    w_s : Weight or None
+        Optional sensitivity weight (table ``[w_s]``): an extra performance output
+        ``z_s = w_s y`` on the measured output, so the noise-to-``z_s`` transfer is
+        ``w_s S_o w_n`` (the mixed-sensitivity term bounding the peak ``|S_o|`` by
+        ``1 / |w_s w_n|``). ``None`` (no table): P is exactly the one without it.
     """
 
     loop: str
@@ -529,6 +534,7 @@ class LoopWeights:
     w_p: Weight
     w_u: Weight
     w_pdot: Weight | None = None
+    w_s: Weight | None = None
 
     @property
     def axes(self) -> tuple[str, ...]:
@@ -577,5 +583,7 @@ def load_weights(path: str | Path, mission, row_norms: Sequence[float], *,
     w_u = parse_weight(top.table("w_u"), levels, orbital_hz=orbital_hz)
     w_pdot = (parse_weight(top.table("w_pdot"), levels, orbital_hz=orbital_hz)
               if name == "roll_yaw" else None)
+    w_s = (parse_weight(top.table("w_s"), levels, orbital_hz=orbital_hz) if "w_s" in top.data
+           else top.raw("w_s"))
     top.done()
-    return LoopWeights(name, src, w_d, w_n, w_p, w_u, w_pdot)
+    return LoopWeights(name, src, w_d, w_n, w_p, w_u, w_pdot, w_s)

@@ -69,16 +69,19 @@ def _expected_blocks(loop, mission, w, f, delay=True, **kw):
         rows_z.append(np.hstack([Wpd @ G @ Wd, Z, Wpd @ G * fd]))       # z_edot, eq. (28)
     rows_z.append(np.hstack([Z, Z, Wu]))                                 # z_u
     row_y = np.hstack([G @ Wd, Wn, G * fd])                              # y
+    if w.w_s is not None:                                                # z_s = W_s y
+        rows_z.append(w.w_s.response(f) * row_y)
     return np.vstack(rows_z + [row_y])
 
 
 @pytest.mark.parametrize("loop", ["drag_free", "pitch", "roll_yaw"])
 def test_paper_eq22_eq28_blocks_match_their_formulas(loop, mission, weights):
     P = generalized_plant(loop, mission, weights[loop])
-    part = partition(loop)
+    sens = weights[loop].w_s is not None
+    part = partition(loop, sensitivity=sens)
     assert P.ninputs == part["n_exogenous"] + part["n_control"]
     assert P.noutputs == part["n_performance"] + part["n_measurement"]
-    names = signal_names(loop)
+    names = signal_names(loop, sensitivity=sens)
     assert list(P.input_labels) == list(names["exogenous"]) + list(names["control"])
     assert list(P.output_labels) == list(names["performance"]) + list(names["measurement"])
     for f in FREQS:
@@ -90,7 +93,13 @@ def test_paper_eq22_eq28_blocks_match_their_formulas(loop, mission, weights):
         assert np.all(rowmax > 0)
         assert np.max(np.abs(got - want) / rowmax) < 1e-9, f
         # the structural zeros of eq. (22) / (28) are exact: n does not reach z, d not z_u
-        np.testing.assert_array_equal(got[want == 0], 0.0)
+        # (with a W_s the solve over the larger state mixes rounding into them: 1e-16 of the
+        # row's largest entry, still far below any physical coupling)
+        if sens:
+            assert np.all(np.abs(got[want == 0]) <= 1e-14 * np.broadcast_to(rowmax, want.shape)
+                          [want == 0])
+        else:
+            np.testing.assert_array_equal(got[want == 0], 0.0)
 
 
 def test_paper_eq21_general_form_overrides_reach_the_plant(mission, weights):
@@ -182,8 +191,11 @@ def test_discrete_plant_is_zoh_physics_and_tustin_weights(loop, mission, weights
     Bgf = np.vstack([np.zeros((n, m)), np.eye(m) / tau])
     Cgf = np.hstack([C, np.zeros((C.shape[0], m))])
     Ad, Bd, Cd, Dd, _ = cont2discrete((Agf, Bgf, Cgf, np.zeros((C.shape[0], m))), dt, "zoh")
-    part = partition(loop)
+    names = signal_names(loop, sensitivity=w.w_s is not None)
+    part = partition(loop, sensitivity=w.w_s is not None)
     nz, nw = part["n_performance"], part["n_exogenous"]
+    zu = [i for i, v in enumerate(names["performance"]) if v.startswith("z_u_")]
+    zs = [i for i, v in enumerate(names["performance"]) if v.startswith("z_s_")]
     for f in (1.3e-3, 0.037, 0.41, 0.45 / dt):
         z = np.exp(2j * np.pi * f * dt)
         fw = (2.0 / dt) * np.tan(np.pi * f * dt) / (2 * np.pi)     # warped frequency [Hz]
@@ -192,7 +204,32 @@ def test_discrete_plant_is_zoh_physics_and_tustin_weights(loop, mission, weights
         G_zoh = Cd @ np.linalg.solve(z * np.eye(Ad.shape[0]) - Ad, Bd) + Dd
         y_u = H[nz:, nw:]
         assert np.max(np.abs(y_u - G_zoh)) < 1e-9 * np.abs(G_zoh).max(), f
-        np.testing.assert_allclose(np.diag(H[nz - m:nz, nw:]), w.w_u.response(fw), rtol=1e-9)
+        np.testing.assert_allclose(np.diag(H[zu, nw:]), w.w_u.response(fw), rtol=1e-9)
         np.testing.assert_allclose(np.diag(H[nz:, m:nw]), w.w_n.response(fw), rtol=1e-9)
+        if zs:   # z_s = W_s (Tustin) y
+            np.testing.assert_allclose(H[zs], w.w_s.response(fw) * H[nz:], rtol=1e-8,
+                                       atol=1e-12 * np.abs(H[zs]).max())
         # and the structural zeros stay exact: n does not reach z_u, d does not reach z_u
-        np.testing.assert_array_equal(H[nz - m:nz, :nw], 0.0)
+        np.testing.assert_array_equal(H[zu, :nw], 0.0)
+
+
+def test_without_sensitivity_weight_the_plant_is_unchanged(mission, weights):
+    """No [w_s] table: P is exactly the plant without the z_s rows (same matrices, bit for bit,
+    as the one built before the sensitivity weight existed); with it, the other rows agree."""
+    import dataclasses
+
+    w = weights["drag_free"]
+    assert w.w_s is not None
+    P0 = generalized_plant("drag_free", mission, dataclasses.replace(w, w_s=None))
+    names = signal_names("drag_free")
+    assert list(P0.output_labels) == list(names["performance"]) + list(names["measurement"])
+    P1 = generalized_plant("drag_free", mission, w)
+    keep = [i for i, v in enumerate(P1.output_labels) if not v.startswith("z_s_")]
+    for f in FREQS:
+        ref = _P(P0, f)
+        np.testing.assert_allclose(_P(P1, f)[keep], ref, rtol=1e-12,
+                                   atol=1e-14 * np.abs(ref).max())
+    pitch = generalized_plant("pitch", mission, weights["pitch"])
+    again = generalized_plant("pitch", mission, dataclasses.replace(weights["pitch"], w_s=None))
+    for k in "ABCD":
+        np.testing.assert_array_equal(np.asarray(getattr(pitch, k)), np.asarray(getattr(again, k)))

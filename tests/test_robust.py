@@ -55,7 +55,8 @@ def test_eq21_plant_rows_match_models_drag_free_matrices(rng):
 
 def test_closed_loop_matches_python_control_lft(setup):
     inp, design, fam, box = setup
-    A, B, C, D = mc.closed_loop(design.P.abcd(), (6, 6, 3, 3), design.K.abcd())
+    part = (design.n_exogenous, design.n_performance, design.n_control, design.n_measurement)
+    A, B, C, D = mc.closed_loop(design.P.abcd(), part, design.K.abcd())
     ref = design.P.to_statespace().lft(design.K.to_statespace(), 3, 3)
     w = np.logspace(-5, 1, 7)
     ours = _sigma_dense(type("S", (), {"A": A, "B": B, "C": C, "D": D}), w)

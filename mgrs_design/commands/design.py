@@ -21,7 +21,9 @@ LOOP_CHOICES = {"drag-free": ("drag_free",), "pitch": ("pitch",), "roll-yaw": ("
 """Command-line loop name -> loops designed."""
 
 _SHOWN = ("s_bandwidth_hz", "t_bandwidth_hz", "lower_bound_hz", "rate_norm",
-          "max_inverse_wp_in_band", "discrete_gamma", "discrete_stable", "peak_s", "peak_t")
+          "max_inverse_wp_in_band", "discrete_gamma", "discrete_stable", "peak_s", "peak_t",
+          "in_band_index", "in_band_implied_asd", "out_of_band_peak_row", "margin_gain_db",
+          "margin_phase_deg", "margin_delay_s", "margin_disk_input_alpha")
 
 
 def register(subparsers) -> None:
