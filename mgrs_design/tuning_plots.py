@@ -18,7 +18,7 @@ __all__ = ["plot_sigma", "plot_weights", "design_grid_hz"]
 
 def design_grid_hz(design, points_per_decade: int = 100) -> np.ndarray:
     """A log grid in Hz covering the design's closed loop and the science band."""
-    from .analysis import frequency_grid
+    from .linsys import frequency_grid
 
     band = design.result.inputs.mission.requirements.band_hz
     return frequency_grid(design.result.CL, extra_hz=tuple(band),
@@ -47,7 +47,7 @@ def plot_sigma(ax, *designs, labels: Sequence[str] | None = None, freqs_hz=None,
     """
     from threadpoolctl import threadpool_limits
 
-    from .analysis import sigma
+    from .linsys import sigma
 
     if not designs:
         raise ValueError("plot_sigma: expected at least one design, found none")
