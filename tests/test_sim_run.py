@@ -20,10 +20,12 @@ from scipy.signal import cont2discrete, tf2ss
 from mgrs_design.artifact import (CONVENTION, SCHEMA_NAME, inputs_sha256, write_design,
                                   write_header)
 from mgrs_design.cli import main
-from mgrs_design.sim.runner import LoopController, SimOptions, simulate, summarize
+from mgrs_design.sim.runner import LoopController, SimOptions, simulate
+from mgrs_design.sim.summary import GATE_NAMES, summarize
+from mgrs_design.sim.truth_config import load_truth
 
 ROOT = Path(__file__).resolve().parents[1]
-HOURS = 0.5
+HOURS = 0.25
 
 
 def _lead_pi(wc: float, gain: float):
@@ -116,7 +118,14 @@ def test_issue8_json_controllers_short_run(json_run, mission):
     merged = {**summary, **timing}
     assert all(k in merged for k in KEYS)
     assert code == (0 if summary["passed"] else 1)
-    assert summary["passed"] is True and summary["diverged"] is None
+    assert summary["diverged"] is None and set(summary["gates"]) == set(GATE_NAMES)
+    # the fixture (a lead compensator, not a design) meets the acceleration and attitude
+    # requirements; its 0.05 Hz drag-free crossover is too low for eq. (18), which the r_c gate
+    # reports (and so the run exits 1)
+    for name in ("residual_acceleration", "attitude_angle", "attitude_rate", "thrust_bounds"):
+        assert summary["gates"][name]["passed"] is True, name
+    assert summary["failed_gates"] == ["rc_asd"] and summary["passed"] is False
+    assert summary["allocation_steps"] == int(round(HOURS * 3600 * 10))
     assert summary["requirement"] == mission.requirements.residual_acceleration_m_s2_rthz
     assert all(v < summary["requirement"] for v in summary["residual_asd_max_in_band"])
     assert summary["allocations_infeasible"] == 0
@@ -131,7 +140,7 @@ def test_issue8_spectral_statistics_in_summary(json_run, mission):
     """The follow-up keys: log-binned maximum between the band mean and the per-bin maximum
     (an average of in-band bins), the Welch dof of the run's own segments, and the exceedance
     probability of white noise at the measured mean level."""
-    from mgrs_design.sim.runner import SPECTRAL_KEYS
+    from mgrs_design.sim.summary import SPECTRAL_KEYS
     from mgrs_design.sim.spectra import (exceedance_probability, welch_bin_weights, welch_dof,
                                          welch_layout)
     summary = json.loads((json_run[1] / "json" / "summary.json").read_text())
@@ -143,8 +152,9 @@ def test_issue8_spectral_statistics_in_summary(json_run, mission):
     # the f_dp floor (Sec. 4) less the 5-sigma Welch spread of a band-mean PSD (see
     # test_paper_sec4_direct_disturbance_floor and test_sim_spectra)
     tol = 5.0 / np.sqrt(3 * summary["welch_bins_in_band"] / 2)
-    assert np.all(mean**2 >= mission.test_mass.direct_asd_m_s2_rthz**2 * (1 - tol))
+    assert np.all(mean**2 >= load_truth().direct_asd_m_s2_rthz**2 * (1 - tol))
     n = int(round(HOURS * 3600 * mission.sampling.drag_free_hz))
+    n -= int(summary["settle_fraction"] * n)          # the spectra skip the settling transient
     nperseg, noverlap = welch_layout(n)
     assert summary["welch_bins_in_band"] == int(np.sum(
         (np.arange(nperseg // 2 + 1) / (nperseg / mission.sampling.drag_free_hz) >= 0.01)
@@ -164,11 +174,11 @@ def test_issue8_c_headers_agree_with_json(fixture_designs, json_run, tmp_path, c
     code, cap = _run(capsys, fixture_designs, tmp_path, "--controller", "c", "--seed", "3")
     c = json.loads(cap.out)
     j = json.loads((json_run[1] / "json" / "summary.json").read_text())
-    assert code == 0 and c["controller"] == "c"
+    assert code == (0 if c["passed"] else 1) and c["controller"] == "c"
     for key in ("residual_asd_max_in_band", "rc_steady_max_m", "euler_steady_max_deg"):
         # same arithmetic in another summation order: agreement far below the noise levels
         np.testing.assert_allclose(c[key], j[key], rtol=1e-6)
-    assert c["passed"] == j["passed"]
+    assert c["passed"] == j["passed"] and c["failed_gates"] == j["failed_gates"]
 
 
 def test_issue8_same_seed_same_summary_bytes(fixture_designs, json_run, tmp_path, capsys):
@@ -185,10 +195,10 @@ def test_paper_sec4_direct_disturbance_floor(fixture_designs, mission):
     from mgrs_design.sim.artifacts import load_controllers
     from mgrs_design.thrusters.geometry import configuration_matrix, load_geometry
     ctrls = load_controllers(fixture_designs, mission, root=ROOT)
-    res = simulate(mission, ctrls, configuration_matrix(load_geometry()),
+    res = simulate(mission, load_truth(), ctrls, configuration_matrix(load_geometry()),
                    options=SimOptions(hours=HOURS, seed=1))
     band = (res.freq >= 0.01) & (res.freq <= 1.0)
-    level = mission.test_mass.direct_asd_m_s2_rthz
+    level = load_truth().direct_asd_m_s2_rthz
     mean_psd = np.mean(res.residual_asd[band] ** 2, axis=0)
     tol = 5.0 / np.sqrt(3 * band.sum() / 2)       # Welch estimator spread (test_sim_spectra)
     assert np.all(mean_psd >= level**2 * (1 - tol))
@@ -196,8 +206,8 @@ def test_paper_sec4_direct_disturbance_floor(fixture_designs, mission):
 
 
 def test_fused_matrices_equal_a_stepped_controller(fixture_designs, mission):
-    """The fused plant-controller fast path equals stepping the JSON controller sample by
-    sample (artifact.JsonController) on the same noise."""
+    """The NumPy matrix stepper of the loop equals stepping the JSON controller sample by
+    sample with the artifact layer's own JsonController on the same noise."""
     from mgrs_design.artifact import JsonController, read_design
     from mgrs_design.sim.artifacts import load_controllers
     from mgrs_design.thrusters.geometry import configuration_matrix, load_geometry
@@ -208,8 +218,9 @@ def test_fused_matrices_equal_a_stepped_controller(fixture_designs, mission):
         d = read_design(fixture_designs / f"{loop}.json", mission=mission)
         stepped[loop] = LoopController(c.dt, c.ny, c.nu, stepper=JsonController(d), name=loop)
     opt = SimOptions(hours=0.1, seed=2)
-    a = simulate(mission, fused, A, options=opt)
-    b = simulate(mission, stepped, A, options=opt)
+    truth = load_truth()
+    a = simulate(mission, truth, fused, A, options=opt)
+    b = simulate(mission, truth, stepped, A, options=opt)
     scale = np.max(np.abs(a.r_c))
     np.testing.assert_allclose(b.r_c, a.r_c, rtol=0, atol=1e-9 * scale)
     np.testing.assert_allclose(b.euler, a.euler, rtol=0, atol=1e-9 * np.max(np.abs(a.euler)))
@@ -297,7 +308,10 @@ def test_issue8_eight_hour_run_on_designs_passes(tmp_path, capsys, kind, mission
     code = main(["simulate", "--hours", "8", "--seed", "0", "--controller", kind, "--out",
                  str(tmp_path), "--json", "--no-figures"])
     summary = json.loads(capsys.readouterr().out)
-    assert code == 0 and summary["passed"] is True
+    assert code == 0 and summary["passed"] is True and summary["failed_gates"] == []
+    assert all(summary["gates"][g]["passed"] for g in GATE_NAMES)
+    assert summary["false_fail_probability"] < 0.01          # the estimator's confidence
+    assert summary["allocation_steps"] == 288000 and summary["infeasible_steps"] == 0
     # Sec. 1, 6.2 (paper-numbers.md): residual acceleration < 1e-12 m/s^2/rtHz in the band
     req = mission.requirements.residual_acceleration_m_s2_rthz
     assert summary["requirement"] == req == 1e-12

@@ -6,9 +6,9 @@ against them), runs :mod:`mgrs_design.sim`, writes ``<out>/<kind>/summary.json``
 for the same inputs and seed), ``timing.json`` (allocator solve times, wall time, real-time
 factor) and the figures ``sim_*.png``. ``--json`` prints the summary merged with the timings.
 
-Exit status: 0 when the residual test-mass acceleration is below the requirement on every axis
-over the band, 1 when it is not (or the loop diverged), 2 with one line for a corrupt, stale or
-mismatched artifact or a bad input file.
+Exit status: 0 when every requirement gate passes (r_c ASD, residual acceleration, attitude
+angle and rate ASDs, thrust bounds; see docs/validation.md), 1 when one fails (or the loop
+diverged), 2 with one line for a corrupt, stale or mismatched artifact or a bad input file.
 """
 
 from __future__ import annotations
@@ -35,6 +35,25 @@ def _positive_float(text: str) -> float:
     return v
 
 
+def _noise_scale(items) -> dict[str, float]:
+    """``["doss=10", ...]`` -> ``{"doss": 10.0}``; one-line InputError on a bad item."""
+    from ..sim.truth_config import NOISE_SOURCES
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or name not in NOISE_SOURCES:
+            raise InputError("argument", "--noise-scale",
+                             f"SOURCE=FACTOR with SOURCE in {list(NOISE_SOURCES)}", item)
+        try:
+            f = float(value)
+        except ValueError:
+            f = float("nan")
+        if not (f >= 0 and f != float("inf")):
+            raise InputError("argument", "--noise-scale", "a finite FACTOR >= 0", item)
+        out[name] = out.get(name, 1.0) * f
+    return out
+
+
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "simulate", help="closed-loop validation on the exported artifacts (Sec. 7)",
@@ -52,8 +71,13 @@ def register(subparsers) -> None:
     p.add_argument("--thrusters", default=None,
                    help="thruster geometry (default weights/thrusters.toml)")
     p.add_argument("--allocation-stride", type=int, default=None,
-                   help="allocate every N-th drag-free sample a posteriori (default 10: 1 Hz)")
+                   help="kept for old scripts: only 1 (allocation in the loop, every step)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("--truth", default=None,
+                   help="the simulator's independent truth (default weights/truth.toml)")
+    p.add_argument("--noise-scale", action="append", default=[], metavar="SOURCE=FACTOR",
+                   help="scale one truth noise source's ASD (repeatable): doss, thruster, "
+                        "attitude_sensor, direct")
     p.set_defaults(func=run)
 
 
@@ -70,10 +94,10 @@ def run(args) -> int:
                          args.hours)
     kw = {"hours": args.hours, "seed": args.seed}
     if args.allocation_stride is not None:
-        if args.allocation_stride < 1:
-            raise InputError("argument", "--allocation-stride", "an integer >= 1",
-                             args.allocation_stride)
-        kw["allocation_stride"] = args.allocation_stride
+        if args.allocation_stride != 1:
+            raise InputError("argument", "--allocation-stride", "1 (the allocator runs in the "
+                             "loop at every drag-free step)", args.allocation_stride)
+    noise_scale = _noise_scale(args.noise_scale)
     progress = None
     bar = None
     if sys.stderr.isatty():
@@ -88,7 +112,8 @@ def run(args) -> int:
         summary, timing, _ = run_from_artifacts(
             mission, designs_dir=args.designs, kind=args.controller, out_dir=args.out,
             options=SimOptions(**kw), geometry_path=args.thrusters, root=".",
-            figures=not args.no_figures, progress=progress)
+            figures=not args.no_figures, progress=progress, truth_path=args.truth,
+            noise_scale=noise_scale)
     finally:
         if bar is not None:
             bar.close()

@@ -8,9 +8,10 @@ It has its own truth model (:mod:`.truth`), environment stand-ins (:mod:`.enviro
 shaping (:mod:`.noise`) and Welch spectra (:mod:`.spectra`). See ``docs/validation.md``.
 """
 
-from .environment import EnvironmentStandIn
-from .runner import (SPECTRAL_KEYS, TIMING_KEYS, LoopController, SimOptions, SimResult, simulate,
-                     spectral_statistics, summarize)
+from .environment import EnvironmentStandIn, TruthEnvironment
+from .runner import TIMING_KEYS, LoopController, SimOptions, SimResult, simulate
+from .summary import GATE_NAMES, SPECTRAL_KEYS, gates, spectral_statistics, summarize
+from .truth_config import Truth, load_truth
 from .spectra import (band_max, exceedance_probability, log_binned_asd, welch_asd,
                       welch_bin_weights, welch_dof)
 
@@ -18,7 +19,7 @@ __all__ = [
     "EnvironmentStandIn", "LoopController", "SimOptions", "SimResult", "TIMING_KEYS",
     "simulate", "summarize", "welch_asd", "band_max", "load_controllers", "run_from_artifacts",
     "SPECTRAL_KEYS", "spectral_statistics", "welch_dof", "welch_bin_weights", "log_binned_asd",
-    "exceedance_probability",
+    "exceedance_probability", "TruthEnvironment", "GATE_NAMES", "gates", "Truth", "load_truth",
 ]
 
 

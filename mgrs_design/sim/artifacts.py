@@ -20,7 +20,9 @@ import numpy as np
 from ..artifact import (CController, atomic_write_texts, build_shared_library, read_design,
                         stale_inputs, verify_header)
 from ..errors import ArtifactError, InputError
-from .runner import LoopController, SimOptions, simulate, summarize
+from .runner import LoopController, SimOptions, simulate, true_configuration
+from .summary import GATE_NAMES, summarize
+from .truth_config import load_truth
 
 __all__ = ["LOOP_SIZES", "CStepper", "load_controllers", "run_from_artifacts", "summary_text"]
 
@@ -135,8 +137,9 @@ class CStepper:
 def _allocator(mission, geometry_path, smoothing):
     from ..thrusters.allocator import Allocator
     from ..thrusters.geometry import load_geometry, thruster_config
-    cfg = thruster_config(load_geometry(geometry_path), mission)
-    return cfg, Allocator(cfg, smoothing=smoothing)
+    geom = load_geometry(geometry_path)
+    cfg = thruster_config(geom, mission)
+    return cfg, Allocator(cfg, smoothing=smoothing), geom
 
 
 def _dump(obj) -> str:
@@ -147,12 +150,18 @@ def run_from_artifacts(mission, *, designs_dir: str | Path = "designs", kind: st
                        out_dir: str | Path = "build/sim", options: SimOptions | None = None,
                        geometry_path: str | Path | None = None, smoothing: float = 0.1,
                        root: str | Path = ".", figures: bool = True,
-                       progress: Callable[[int, int], None] | None = None):
+                       progress: Callable[[int, int], None] | None = None,
+                       truth=None, truth_path: str | Path | None = None,
+                       noise_scale: dict[str, float] | None = None):
     """Load the artifacts, simulate, and write ``summary.json``, ``timing.json`` and figures.
 
     Files go to ``out_dir/<kind>/``. ``summary.json`` is byte-identical for the same inputs
     and seed; everything that depends on the machine's speed (allocator solve times, wall
     time, real-time factor) is in ``timing.json`` only.
+
+    The truth comes from ``truth`` (a :class:`~.truth_config.Truth`) or ``truth_path``
+    (default ``weights/truth.toml``), its noise sources scaled by ``noise_scale``
+    (``{"doss": 10.0}``: what-if runs).
 
     Returns
     -------
@@ -161,16 +170,25 @@ def run_from_artifacts(mission, *, designs_dir: str | Path = "designs", kind: st
     result : SimResult
     """
     opt = options or SimOptions()
+    if truth is None:
+        truth = load_truth(truth_path)
+    if noise_scale:
+        truth = truth.scaled(noise_scale)
     out = Path(out_dir) / kind
     ctrls = load_controllers(designs_dir, mission, kind=kind, root=root,
                              build_dir=out / "build")
-    cfg, alloc = _allocator(mission, geometry_path, smoothing)
+    cfg, alloc, geom = _allocator(mission, geometry_path, smoothing)
+    # the thrusters' scale-factor and misalignment errors: drawn once per seed, own stream
+    A_true = true_configuration(geom.positions, geom.plumes, geom.center_of_mass_m, truth,
+                                np.random.default_rng([opt.seed, 1]))
     t0 = time.perf_counter()
-    result = simulate(mission, ctrls, cfg.matrix, options=opt, allocator=alloc, kind=kind,
-                      progress=progress)
+    result = simulate(mission, truth, ctrls, cfg.matrix, true_matrix=A_true, options=opt,
+                      allocator=alloc, kind=kind, progress=progress)
     wall = time.perf_counter() - t0
     summary, timing = summarize(result, mission)
     summary["allocation_smoothing"] = smoothing
+    summary["noise_scale"] = dict(sorted((noise_scale or {}).items()))
+    summary["truth_file"] = truth.source
     timing["wall_time_s"] = wall
     timing["real_time_factor"] = opt.hours * 3600.0 / wall if wall > 0 else None
     out.mkdir(parents=True, exist_ok=True)
@@ -183,34 +201,42 @@ def run_from_artifacts(mission, *, designs_dir: str | Path = "designs", kind: st
 
 
 def summary_text(summary: dict, timing: dict) -> str:
-    """A few human-readable lines about a run."""
+    """A few human-readable lines about a run: the figures, then one line per gate."""
     def fmt(v, scale=1.0, spec=".3g"):
         return "n/a" if v is None else ", ".join(format(x * scale, spec) for x in v)
 
     def one(v, spec=".3g"):
         return "n/a" if v is None else format(v, spec)
-    lines = [f"controller {summary['controller']}, {summary['hours']:g} h, seed {summary['seed']}"]
+    lines = [f"controller {summary['controller']}, {summary['hours']:g} h, seed {summary['seed']}"
+             + (f", noise scaled {summary['noise_scale']}" if summary.get("noise_scale") else "")]
     if summary.get("diverged"):
         lines.append(f"DIVERGED: {summary['diverged']}")
     lines += [
-        f"residual ASD max in {summary['band_hz']} Hz [x, y, z]: "
-        f"{fmt(summary['residual_asd_max_in_band'])} m/s^2/rtHz "
-        f"(requirement {summary['requirement']:g})",
-        f"log-binned ASD max ({summary['logbins_per_decade']} per decade): "
-        f"{fmt(summary['residual_asd_logbin_max_in_band'])}; band mean "
-        f"{fmt(summary['residual_asd_mean_in_band'])}; Welch dof "
-        f"{one(summary['welch_dof'])}; "
-        f"P(white noise at the mean exceeds in one of {summary['welch_bins_in_band']} bins) "
-        f"{fmt(summary['residual_exceedance_probability'], 1, '.2g')}",
+        f"residual ASD max per Welch bin in {summary['band_hz']} Hz [x, y, z]: "
+        f"{fmt(summary['residual_asd_max_in_band'])} m/s^2/rtHz; log-binned "
+        f"{fmt(summary['residual_asd_logbin_max_in_band'])}",
         f"r_c steady max [x, y, z]: {fmt(summary['rc_steady_max_m'], 1e9)} nm",
         f"Euler steady max [pitch, roll, yaw]: {fmt(summary['euler_steady_max_deg'], 1, '.4f')} "
         "deg",
         f"thrust mean / peak: {one(summary['thrust_mean_uN'])} / "
-        f"{one(summary['thrust_peak_uN'])} uN "
-        f"({summary['allocations']} allocations, {summary['allocations_infeasible']} infeasible)",
-        f"allocation median {timing.get('allocation_median_us') or float('nan'):.1f} us; "
-        f"wall {timing.get('wall_time_s', float('nan')):.1f} s "
-        f"(real-time factor {timing.get('real_time_factor') or float('nan'):.0f})",
-        "PASSED" if summary["passed"] else "FAILED: residual acceleration above the requirement",
+        f"{one(summary['thrust_peak_uN'])} uN ({summary['allocation_steps']} allocations, "
+        f"{summary['saturated_steps']} saturated, {summary['infeasible_steps']} infeasible)",
     ]
+    axes = "xyz"
+    for name in GATE_NAMES:
+        g = summary.get("gates", {}).get(name)
+        if g is None:
+            continue
+        where = "" if g.get("frequency_hz") is None else (
+            f" at {g['frequency_hz']:.3g} Hz, axis {axes[g['axis']]}")
+        ratio = "" if "ratio" not in g else f" ({g['ratio']:.2f} x the requirement)"
+        lines.append(f"gate {name}: {'pass' if g['passed'] else 'FAIL'}, {g['value']:.3g} vs "
+                     f"{g['requirement']:.3g}{ratio}{where}")
+    lines.append(f"allocation median {timing.get('allocation_median_us') or float('nan'):.1f} us; "
+                 f"wall {timing.get('wall_time_s', float('nan')):.1f} s "
+                 f"(real-time factor {timing.get('real_time_factor') or float('nan'):.0f})")
+    ffp = summary.get("false_fail_probability")
+    lines.append(("PASSED" if summary["passed"] else
+                  "FAILED: " + ", ".join(summary.get("failed_gates") or ["diverged"]))
+                 + ("" if ffp is None else f" (false-failure probability {ffp:.2g})"))
     return "\n".join(lines)

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["EnvironmentStandIn"]
+__all__ = ["EnvironmentStandIn", "TruthEnvironment"]
 
 
 @dataclass(frozen=True)
@@ -92,3 +92,90 @@ class EnvironmentStandIn:
         m = m / np.linalg.norm(m)
         b = np.stack([np.zeros_like(u), 0.5 * np.cos(u), np.sin(u)], axis=1)
         return self.magnetic_torque_max_nm * np.cross(m, b)
+
+
+# -- the independent truth environment -----------------------------------------------------------
+def _wrap(a):
+    return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+@dataclass(frozen=True)
+class TruthEnvironment:
+    """Environment of the independent truth (``weights/truth.toml``; ``docs/validation.md``).
+
+    - Drag: ``mean (1 + solar(t)) (1 + a1 cos u + a2 cos 2u)`` along the relative flow
+      ``normalize([-c cos u, -1, 0])`` (LORF; ``c`` the co-rotating atmosphere's cross-track
+      share), ``solar(t)`` the 27-day modulation of the density by solar activity.
+    - Solar radiation pressure along ``+x`` times the shadow function: 0 in umbra, 1 in
+      sunlight, a linear ramp over ``penumbra_s`` at each umbra boundary (once per orbit in
+      eclipse season), so SRP switches off and on through penumbra.
+    - Earth radiation pressure, radial, ``erp cos(u + 1)``.
+    - Torques (body ~ LORF at these pointing errors): magnetic (as :class:`EnvironmentStandIn`)
+      plus aerodynamic and radiation-pressure torques of a flat-plate panel model, each force
+      applied at the area-weighted centroid of the panels facing the flow or the Sun.
+    """
+
+    truth: object   # a Truth
+
+    def shadow(self, t: np.ndarray, n: float) -> np.ndarray:
+        """Sunlit fraction in [0, 1] at times ``t``."""
+        tr = self.truth
+        u = n * np.asarray(t, dtype=float)
+        if not tr.eclipse_season or tr.eclipse_fraction == 0.0:
+            return np.ones_like(u)
+        half = np.pi * tr.eclipse_fraction
+        ramp = n * tr.penumbra_s
+        d = np.abs(_wrap(u - tr.eclipse_centre_rad))
+        if ramp == 0.0:
+            return (d > half).astype(float)
+        return np.clip((d - (half - 0.5 * ramp)) / ramp, 0.0, 1.0)
+
+    def _drag(self, t, n):
+        tr = self.truth
+        t = np.asarray(t, dtype=float)
+        u = n * t
+        solar = tr.drag_solar_amplitude * np.sin(2.0 * np.pi * t / tr.drag_solar_period_s
+                                                 + tr.drag_solar_phase_rad)
+        mag = tr.drag_mean_n * (1.0 + solar) * (1.0 + tr.drag_orbital_variation * np.cos(u)
+                                                 + tr.drag_second_harmonic * np.cos(2.0 * u))
+        flow = np.stack([-tr.drag_cross_track_fraction * np.cos(u), -np.ones_like(u),
+                         np.zeros_like(u)], axis=1)
+        flow /= np.linalg.norm(flow, axis=1, keepdims=True)
+        return mag[:, None] * flow, flow
+
+    def _srp(self, t, n):
+        tr = self.truth
+        f = np.zeros((np.size(t), 3))
+        f[:, 0] = tr.srp_n * self.shadow(t, n)
+        return f
+
+    def forces_lorf(self, t: np.ndarray, n: float) -> np.ndarray:
+        """Drag + SRP + ERP (N) in the LORF at times ``t``, shape (len(t), 3)."""
+        u = n * np.asarray(t, dtype=float)
+        drag, _ = self._drag(t, n)
+        out = drag + self._srp(t, n)
+        out[:, 2] += self.truth.erp_radial_n * np.cos(u + 1.0)
+        return out
+
+    def centre_of_pressure(self, incoming: np.ndarray) -> np.ndarray:
+        """Area-weighted centroid (m) of the panels facing a flow along ``incoming`` (k, 3)."""
+        tr = self.truth
+        w = tr.panel_areas_m2[None, :] * np.maximum(0.0, -(incoming @ tr.panel_normals.T))
+        tot = w.sum(axis=1, keepdims=True)
+        return np.where(tot > 0, w @ tr.panel_centroids_m / np.where(tot > 0, tot, 1.0), 0.0)
+
+    def torques_body(self, t: np.ndarray, n: float) -> np.ndarray:
+        """Magnetic + aerodynamic + radiation-pressure torques (N m), shape (len(t), 3)."""
+        tr = self.truth
+        u = n * np.asarray(t, dtype=float)
+        m = np.asarray(tr.dipole_direction, dtype=float)
+        m = m / np.linalg.norm(m)
+        b = np.stack([np.zeros_like(u), 0.5 * np.cos(u), np.sin(u)], axis=1)
+        out = tr.magnetic_torque_max_nm * np.cross(m, b)
+        drag, flow = self._drag(t, n)
+        out += np.cross(self.centre_of_pressure(flow), drag)
+        srp = self._srp(t, n)
+        sun = np.zeros_like(srp)
+        sun[:, 0] = np.sign(tr.srp_n) if tr.srp_n != 0 else 1.0
+        out += np.cross(self.centre_of_pressure(sun), srp)
+        return out

@@ -11,7 +11,7 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["white", "shaped", "pink_corner_asd"]
+__all__ = ["white", "shaped", "pink_corner_asd", "corner_rise_asd"]
 
 
 def white(rng: np.random.Generator, n: int, fs: float, asd: float, m: int = 1) -> np.ndarray:
@@ -43,4 +43,13 @@ def pink_corner_asd(level: float, corner_hz: float) -> Callable[[np.ndarray], np
     """
     def asd(f):
         return level * np.sqrt(1.0 + corner_hz / np.asarray(f, dtype=float))
+    return asd
+
+
+def corner_rise_asd(floor: float, corner_hz: float, exponent: float
+                    ) -> Callable[[np.ndarray], np.ndarray]:
+    """``floor * sqrt(1 + (corner / f)^(2 exponent))``: flat above ``corner``, rising as
+    ``f^-exponent`` below it (the truth's thruster and DOSS noise shapes)."""
+    def asd(f):
+        return floor * np.sqrt(1.0 + (corner_hz / np.asarray(f, dtype=float)) ** (2 * exponent))
     return asd

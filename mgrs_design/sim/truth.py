@@ -32,7 +32,7 @@ from scipy.linalg import expm
 __all__ = [
     "orbit_rate", "skew3", "dcm_body_from_lorf", "attitude_linear", "attitude_rhs",
     "attitude_remainder", "AttitudeRemainder", "body_rate", "attitude_omega_dot", "translational_linear",
-    "tidal_gradient_lorf", "with_first_order_lag", "zoh",
+    "tidal_gradient_lorf", "with_first_order_lag", "zoh", "TranslationCoupling",
 ]
 
 
@@ -291,3 +291,70 @@ def zoh(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray
     M[:nx, nx:] = B * dt
     E = expm(M)
     return E[:nx, :nx], E[:nx, nx:]
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+class TranslationCoupling:
+    """What the attitude puts into eq. (19)-(20) at one step, in scalar arithmetic.
+
+    ``__call__(s, torque, r, v, f_lorf)`` returns ``(a, f_body)``: ``a`` the acceleration on
+    ``r_c`` from the time-varying part of eq. (19)-(20) beyond the nominal linear model
+    (:func:`translational_linear`): ``-omega_dot x r - (omega x (omega x r) - Omega_0^2 r)
+    + (T_B - T_0) r - 2 (omega - omega_0) x v`` plus ``delta f_eq`` of eq. (20a) and the tidal
+    term ``T_B r_eq`` (eq. 20c), with ``omega_dot`` from eq. (5a) and (7) under ``torque``;
+    ``f_body`` the LORF force ``f_lorf`` rotated into the body. Same mathematics as the
+    vectorized :func:`dcm_body_from_lorf`, :func:`attitude_omega_dot` and
+    :func:`tidal_gradient_lorf` (compared in the tests); Python floats because it runs once
+    per step on three-vectors.
+    """
+
+    def __init__(self, n: float, inertia, r_eq):
+        self.n = float(n)
+        self.J = tuple(float(v) for v in inertia)
+        self.r_eq = tuple(float(v) for v in r_eq)
+
+    def __call__(self, s, torque, r, v, f_lorf):
+        n = self.n
+        jx, jy, jz = self.J
+        th, ph, ps, wx, wy, wz = s
+        ct, st = math.cos(th), math.sin(th)
+        cp, sp = math.cos(ph), math.sin(ph)
+        cs, ss = math.cos(ps), math.sin(ps)
+        R = ((cp * cs - sp * st * ss, cp * ss + sp * st * cs, -sp * ct),
+             (-ct * ss, ct * cs, st),
+             (sp * cs + cp * st * ss, sp * ss - cp * st * cs, cp * ct))
+        rh = (R[0][2], R[1][2], R[2][2])
+        om = (n + wx, wy, wz)
+        k = 3.0 * n * n
+        mgg = _cross(rh, (jx * rh[0], jy * rh[1], jz * rh[2]))
+        gyro = _cross(om, (jx * om[0], jy * om[1], jz * om[2]))
+        omd = ((torque[0] + k * mgg[0] - gyro[0]) / jx, (torque[1] + k * mgg[1] - gyro[1]) / jy,
+               (torque[2] + k * mgg[2] - gyro[2]) / jz)
+        n2 = n * n
+
+        def tidal(x):       # (T_B - T_0) x and T_B x with T_B = R T_0 R^T
+            q = (R[0][0] * x[0] + R[1][0] * x[1] + R[2][0] * x[2],
+                 R[0][1] * x[0] + R[1][1] * x[1] + R[2][1] * x[2],
+                 R[0][2] * x[0] + R[1][2] * x[1] + R[2][2] * x[2])
+            t = (-n2 * q[0], -n2 * q[1], 2.0 * n2 * q[2])
+            return tuple(R[i][0] * t[0] + R[i][1] * t[1] + R[i][2] * t[2] for i in range(3))
+
+        a1 = _cross(omd, r)
+        a2 = _cross(om, _cross(om, r))
+        # Omega_0^2 r with Omega_0 = [n, 0, 0]: (0, -n^2 r_y, -n^2 r_z)
+        w0r = (0.0, -n2 * r[1], -n2 * r[2])
+        tb = tidal(r)
+        t0r = (-n2 * r[0], -n2 * r[1], 2.0 * n2 * r[2])
+        dv = _cross((wx, wy, wz), v)
+        re = self.r_eq
+        e1 = _cross(omd, re)
+        e2 = _cross(om, _cross(om, re))
+        te = tidal(re)
+        a = tuple(-a1[i] - (a2[i] - w0r[i]) + (tb[i] - t0r[i]) - 2.0 * dv[i]
+                  - (e1[i] + e2[i]) + te[i] for i in range(3))
+        fb = tuple(R[i][0] * f_lorf[0] + R[i][1] * f_lorf[1] + R[i][2] * f_lorf[2]
+                   for i in range(3))
+        return a, fb

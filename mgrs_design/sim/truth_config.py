@@ -1,0 +1,177 @@
+"""The simulator's independent truth: ``weights/truth.toml``, validated into plain values.
+
+No weight, plant or design reads this file (the weights read ``weights/mission.toml``), so the
+validation simulation is a referee: a source the weights under-bound here fails a gate. Every
+model and its source are in ``docs/validation.md``, "Truth model". A bad value raises
+:class:`~mgrs_design.errors.InputError` naming the file, the key, what was expected and what
+was found (``mgrs-design simulate`` exits 2 with that one line).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from ..config import Table, load_toml
+from ..errors import InputError
+
+__all__ = ["Truth", "load_truth", "default_truth_path", "NOISE_SOURCES", "scale_noise"]
+
+NOISE_SOURCES = ("doss", "thruster", "attitude_sensor", "direct")
+"""Sources ``--noise-scale SOURCE=FACTOR`` may scale (``direct`` is the test-mass f_dp)."""
+
+
+def default_truth_path() -> Path:
+    """``weights/truth.toml`` relative to the working directory."""
+    return Path("weights") / "truth.toml"
+
+
+@dataclass(frozen=True)
+class Truth:
+    """Every truth-model parameter (SI units; see ``weights/truth.toml`` for their meaning)."""
+
+    thruster_floor_n_rthz: float
+    thruster_corner_hz: float
+    thruster_rise_exponent: float
+    scale_factor_sigma: float
+    misalignment_sigma_rad: float
+    doss_floor_m_rthz: float
+    doss_corner_hz: float
+    doss_rise_exponent: float
+    attitude_sensor_rad_rthz: float
+    direct_asd_m_s2_rthz: float
+    stiffness_s2: tuple[float, float, float]
+    bias_m_s2: tuple[float, float, float]
+    r_eq_m: tuple[float, float, float]
+    drag_mean_n: float
+    drag_orbital_variation: float
+    drag_second_harmonic: float
+    drag_solar_amplitude: float
+    drag_solar_period_s: float
+    drag_solar_phase_rad: float
+    drag_cross_track_fraction: float
+    srp_n: float
+    erp_radial_n: float
+    eclipse_season: bool
+    eclipse_fraction: float
+    penumbra_s: float
+    eclipse_centre_rad: float
+    magnetic_torque_max_nm: float
+    dipole_direction: tuple[float, float, float]
+    panel_normals: np.ndarray
+    panel_areas_m2: np.ndarray
+    panel_centroids_m: np.ndarray
+    source: str = ""
+
+    def scaled(self, factors: dict[str, float]) -> "Truth":
+        """A copy with noise sources scaled (see :func:`scale_noise`)."""
+        return scale_noise(self, factors)
+
+
+def scale_noise(truth: Truth, factors: dict[str, float]) -> Truth:
+    """Scale the ASD of the named noise sources (``NOISE_SOURCES``) by their factors."""
+    fields = {"doss": "doss_floor_m_rthz", "thruster": "thruster_floor_n_rthz",
+              "attitude_sensor": "attitude_sensor_rad_rthz", "direct": "direct_asd_m_s2_rthz"}
+    kw = {}
+    for name, f in factors.items():
+        if name not in fields:
+            raise InputError("argument", "--noise-scale", f"a source in {list(NOISE_SOURCES)}",
+                             name)
+        if not (f >= 0 and np.isfinite(f)):
+            raise InputError("argument", "--noise-scale", "a finite factor >= 0", f)
+        kw[fields[name]] = getattr(truth, fields[name]) * float(f)
+    return replace(truth, **kw)
+
+
+def _vec3(t: Table, key: str, **kw):
+    return t.vector(key, 3, **kw)
+
+
+def load_truth(path: str | Path | None = None) -> Truth:
+    """Load and validate ``weights/truth.toml`` (or ``path``).
+
+    Raises
+    ------
+    InputError
+        Missing file, bad TOML, a missing or unknown key, a wrong type or an out-of-range value.
+    """
+    path = Path(path) if path is not None else default_truth_path()
+    src = str(path)
+    top = Table(src, "", load_toml(path))
+
+    t = top.table("thruster_noise")
+    thr = (t.number("floor_n_rthz", nonnegative=True, max=1e-3),
+           t.number("corner_hz", nonnegative=True, max=10.0),
+           t.number("rise_exponent", min=0.0, max=3.0))
+    t.done()
+    t = top.table("thruster_errors")
+    errs = (t.number("scale_factor_sigma", min=0.0, max=0.5),
+            t.number("misalignment_sigma_rad", min=0.0, max=0.5))
+    t.done()
+    t = top.table("doss")
+    doss = (t.number("floor_m_rthz", nonnegative=True, max=1e-3),
+            t.number("corner_hz", nonnegative=True, max=10.0),
+            t.number("rise_exponent", min=0.0, max=3.0))
+    t.done()
+    t = top.table("attitude_sensor")
+    att = t.number("asd_rad_rthz", nonnegative=True, max=1.0)
+    t.done()
+    t = top.table("test_mass")
+    tm = (t.number("direct_asd_m_s2_rthz", nonnegative=True, max=1e-3),
+          _vec3(t, "stiffness_s2", min=-1e-3, max=1e-3),
+          _vec3(t, "bias_m_s2", min=-1e-3, max=1e-3),
+          _vec3(t, "r_eq_m", min=-1.0, max=1.0))
+    t.done()
+    t = top.table("drag")
+    drag = (t.number("mean_n", nonnegative=True, max=1e-2),
+            t.number("orbital_variation", min=0.0, max=0.9),
+            t.number("second_harmonic", min=0.0, max=0.9),
+            t.number("solar_amplitude", min=0.0, max=0.9),
+            t.number("solar_period_s", positive=True),
+            t.number("solar_phase_rad", min=-10.0, max=10.0),
+            t.number("cross_track_fraction", min=0.0, max=1.0))
+    t.done()
+    if drag[1] + drag[2] >= 1.0:
+        raise t.fail("second_harmonic", f"orbital_variation + second_harmonic < 1 (positive "
+                     f"drag), found orbital_variation {drag[1]:g} and second_harmonic",
+                     drag[2])
+    t = top.table("radiation")
+    season = t.raw("eclipse_season", None)
+    if not isinstance(season, bool):
+        raise t.fail("eclipse_season", "true or false", season)
+    rad = (t.number("srp_n", min=-1e-2, max=1e-2), t.number("erp_radial_n", min=0.0, max=1e-2),
+           season, t.number("eclipse_fraction", min=0.0, max=0.5),
+           t.number("penumbra_s", nonnegative=True, max=3600.0),
+           t.number("eclipse_centre_rad", min=-10.0, max=10.0))
+    t.done()
+    t = top.table("magnetic")
+    mag = (t.number("torque_max_nm", nonnegative=True, max=1e-2), _vec3(t, "dipole_direction"))
+    t.done()
+    if not np.linalg.norm(mag[1]) > 0:
+        raise t.fail("dipole_direction", "a non-zero vector", list(mag[1]))
+    t = top.table("panels")
+    normals, areas, cents = (_matrix3(t, "normals"), np.array(t.vector("areas_m2",
+                                                                       nonnegative=True)),
+                             _matrix3(t, "centroids_m"))
+    t.done()
+    if not (len(normals) == len(areas) == len(cents) >= 1):
+        raise t.fail("areas_m2", f"one area per normal and centroid ({len(normals)})",
+                     len(areas))
+    nn = np.linalg.norm(normals, axis=1)
+    if np.any(~(nn > 0)):
+        raise t.fail("normals", "non-zero vectors", normals.tolist())
+    top.done()
+    return Truth(*thr, *errs, *doss, att, *tm, *drag, *rad, *mag, normals / nn[:, None], areas,
+                 cents, source=src)
+
+
+def _matrix3(t: Table, key: str) -> np.ndarray:
+    value = t.raw(key, None)
+    if (not isinstance(value, list) or not value or any(
+            not isinstance(r, list) or len(r) != 3 or any(
+                isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v)
+                for v in r) for r in value)):
+        raise t.fail(key, "a list of [x, y, z] rows of finite numbers", value)
+    return np.array(value, dtype=float)
