@@ -300,13 +300,14 @@ def test_issue8_diverging_loop_exits_1(fixture_designs, tmp_path, capsys, loop, 
 
 # -- the acceptance run on the real designs ------------------------------------------------------
 @pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1])
 @pytest.mark.parametrize("kind", ["json", "c"])
-def test_issue8_eight_hour_run_on_designs_passes(tmp_path, capsys, kind, mission):
+def test_issue8_eight_hour_run_on_designs_passes(tmp_path, capsys, kind, seed, mission):
     if not all((ROOT / "designs" / f"{loop}.json").exists()
                for loop in ("drag_free", "pitch", "roll_yaw")):
         pytest.fail("designs/*.json missing: run make designs first")
-    code = main(["simulate", "--hours", "8", "--seed", "0", "--controller", kind, "--out",
-                 str(tmp_path), "--json", "--no-figures"])
+    code = main(["simulate", "--hours", "8", "--seed", str(seed), "--controller", kind,
+                 "--out", str(tmp_path), "--json", "--no-figures"])
     summary = json.loads(capsys.readouterr().out)
     assert code == 0 and summary["passed"] is True and summary["failed_gates"] == []
     assert all(summary["gates"][g]["passed"] for g in GATE_NAMES)
