@@ -286,7 +286,8 @@ def test_issue8_header_hash_mismatch_exit_2(fixture_designs, tmp_path, capsys):
     assert "roll_yaw.h" in cap.err and "INPUTS_SHA256" in cap.err
 
 
-@pytest.mark.parametrize("loop, why", [("drag_free", "housing gap"), ("pitch", "attitude left")])
+@pytest.mark.parametrize("loop, why", [("drag_free", ("housing gap", "thrusters saturated")),
+                                       ("pitch", ("attitude left", "thrusters saturated"))])
 def test_issue8_diverging_loop_exits_1(fixture_designs, tmp_path, capsys, loop, why):
     """A destabilizing (sign-flipped) controller fails the run; it does not crash."""
     def flip(doc):
@@ -295,7 +296,8 @@ def test_issue8_diverging_loop_exits_1(fixture_designs, tmp_path, capsys, loop, 
     bad = _corrupt(fixture_designs, tmp_path / "designs", loop, flip)
     code, cap = _run(capsys, bad, tmp_path / "out")
     summary = json.loads(cap.out)
-    assert code == 1 and summary["passed"] is False and why in summary["diverged"]
+    assert code == 1 and summary["passed"] is False
+    assert any(w in summary["diverged"] for w in why), summary["diverged"]
 
 
 # -- the acceptance run on the real designs ------------------------------------------------------

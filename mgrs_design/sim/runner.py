@@ -115,7 +115,9 @@ class SimOptions:
     angle_limit_rad : float
         Euler angle that ends the run as diverged (the LORF-hold mode is lost).
     check_every : int
-        Steps between divergence checks (and progress callbacks).
+        Steps between divergence checks (and progress callbacks). A window of ``check_every``
+        steps in which every allocation was infeasible also ends the run as diverged (the
+        thrusters can no longer realize the commands: control authority is lost).
     logbins_per_decade : int
         Logarithmic frequency bins per decade of the gates' ASD estimator.
     welch_segments : int
@@ -127,7 +129,7 @@ class SimOptions:
     settle_fraction: float = 0.125
     rc_limit_m: float = 0.0125
     angle_limit_rad: float = 0.5
-    check_every: int = 4000
+    check_every: int = 1000
     logbins_per_decade: int = 10
     welch_segments: int = 3
 
@@ -374,6 +376,9 @@ def simulate(mission, truth, controllers: dict[str, LoopController], config_matr
             if not (np.all(np.isfinite(xt[:3])) and np.max(np.abs(xt[:3])) <= opt.rc_limit_m):
                 raise _Diverged(f"test mass left the {opt.rc_limit_m} m housing gap at t = "
                                 f"{t_now:.1f} s")
+            if allocator is not None and not feas[k0:k + 1].any():
+                raise _Diverged(f"thrusters saturated: allocation infeasible at every step for "
+                                f"{(k + 1 - k0) * dt_d:.0f} s up to t = {t_now:.1f} s")
             if progress:
                 progress(min(n_df, k0 + opt.check_every), n_df)
     except _Diverged as exc:
