@@ -27,7 +27,7 @@ typedef MGRS_REAL mgrs_real;
 #define MGRS_DRAG_FREE_NU 3
 #define MGRS_DRAG_FREE_DT 0.1
 #define MGRS_DRAG_FREE_DELAY_SAMPLES 1
-#define MGRS_DRAG_FREE_INPUTS_SHA256 "2c0cdff1b2fa81cd3db813b8cd78cd8ff62dc48c8294aea3e38514b84c60a197"
+#define MGRS_DRAG_FREE_INPUTS_SHA256 "87aacbde5672f3a0e689d2d668ecac0aae5a2ec449a3566f2359634f16627a5d"
 #define MGRS_DRAG_FREE_COEFFS_SHA256 "ce6a6481075edd60e53d0a55eed72a34cfc302c564879d7b014bd521a7a8b785"
 
 typedef struct { mgrs_real x[MGRS_DRAG_FREE_NX]; } mgrs_drag_free_state;

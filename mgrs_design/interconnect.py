@@ -110,7 +110,8 @@ def _diag_weight(w, name: str, inputs, outputs) -> list[ct.StateSpace]:
 
 
 def loop_blocks(loop: str, mission, weights: LoopWeights, *, omega=None, omega_dot=None,
-                stiffness=None, delay: bool = True) -> dict[str, object]:
+                stiffness=None, delay: bool = True,
+                gravity_gradient: bool = False) -> dict[str, object]:
     """The named blocks of a loop: plant, delay, lag and weights (lists of SISO weights).
 
     Returns
@@ -128,11 +129,14 @@ def loop_blocks(loop: str, mission, weights: LoopWeights, *, omega=None, omega_d
     axes = LOOP_AXES[loop]
     m = len(u)
     if loop == "drag_free":
-        g = drag_free_plant(mission, omega=omega, omega_dot=omega_dot, stiffness=stiffness)
+        g = drag_free_plant(mission, omega=omega, omega_dot=omega_dot, stiffness=stiffness,
+                            gravity_gradient=gravity_gradient)
         t_delay = mission.delays.drag_free_s
     else:
-        if omega is not None or omega_dot is not None or stiffness is not None:
-            raise ValueError("omega, omega_dot and stiffness apply to the drag-free loop only")
+        if (omega is not None or omega_dot is not None or stiffness is not None
+                or gravity_gradient):
+            raise ValueError("omega, omega_dot, stiffness and gravity_gradient apply to the "
+                             "drag-free loop only")
         g = pitch_plant(mission) if loop == "pitch" else roll_yaw_plant(mission)
         t_delay = mission.delays.attitude_s
     a = [f"a_{ax}" for ax in axes]             # plant input: actuator output + disturbance
@@ -170,7 +174,8 @@ def loop_blocks(loop: str, mission, weights: LoopWeights, *, omega=None, omega_d
 
 
 def generalized_plant(loop: str, mission, weights: LoopWeights, *, omega=None, omega_dot=None,
-                      stiffness=None, delay: bool = True) -> ct.StateSpace:
+                      stiffness=None, delay: bool = True,
+                      gravity_gradient: bool = False) -> ct.StateSpace:
     """The generalized plant P of eq. (22) or eq. (28) for ``loop``.
 
     Parameters
@@ -185,6 +190,9 @@ def generalized_plant(loop: str, mission, weights: LoopWeights, *, omega=None, o
     delay : bool
         Include the first-order Pade delay (the continuous design plant); ``False`` gives the
         plant that is discretized by zero-order hold for the discrete loop check.
+    gravity_gradient : bool
+        Drag-free only: include the Hill gradient in eq. (21)
+        (:func:`~mgrs_design.models.drag_free_plant`); off by default (the paper's design plant).
 
     Returns
     -------
@@ -192,7 +200,7 @@ def generalized_plant(loop: str, mission, weights: LoopWeights, *, omega=None, o
         Inputs ``[d..., n..., u...]``, outputs ``[z..., y...]`` (see :func:`signal_names`).
     """
     b = loop_blocks(loop, mission, weights, omega=omega, omega_dot=omega_dot,
-                    stiffness=stiffness, delay=delay)
+                    stiffness=stiffness, delay=delay, gravity_gradient=gravity_gradient)
     names = b["names"]
     syss = [b["plant_full"], b["lag"]] + ([b["delay"]] if b["delay"] is not None else [])
     for key in ("W_d", "W_n", "W_p", "W_pdot", "W_u", "sum_input", "sum_output"):

@@ -398,6 +398,7 @@ def load_mission(path: str | Path | None = None) -> Mission:
         magnetic_torque_max_nm=t.number("magnetic_torque_max_nm", nonnegative=True),
     )
     t.done()
+    top.raw("uncertainty")  # validated by mgrs_design.robust.uncertainty (robustness analysis)
     top.done()
 
     return Mission(src, orbit, masses, inertia, stiffness, test_mass, thrusters, delays,

@@ -53,7 +53,8 @@ def drag_free_matrices(omega, omega_dot, stiffness, m_inv: float):
     return A, B, C, D
 
 
-def drag_free_plant(mission=None, *, omega=None, omega_dot=None, stiffness=None) -> ct.StateSpace:
+def drag_free_plant(mission=None, *, omega=None, omega_dot=None, stiffness=None,
+                    gravity_gradient: bool = False) -> ct.StateSpace:
     """Drag-free plant G of eq. (21) as a named :class:`control.StateSpace`.
 
     Parameters
@@ -62,6 +63,10 @@ def drag_free_plant(mission=None, *, omega=None, omega_dot=None, stiffness=None)
         Loaded from ``weights/mission.toml`` when omitted.
     omega, omega_dot, stiffness : array_like, optional
         Override the nominal [n, 0, 0], 0 and the design K of the mission file.
+    gravity_gradient : bool
+        Add the Hill (tidal) gradient ``n^2 diag(-1, -1, 2)`` of eq. (20c) at the Keplerian mean
+        motion to the position rows (the paper drops it in eq. 21; the simulator's truth keeps
+        it). Default ``False``: the paper's plant, so the designs do not change.
 
     Returns
     -------
@@ -75,6 +80,8 @@ def drag_free_plant(mission=None, *, omega=None, omega_dot=None, stiffness=None)
     omega_dot = np.zeros(3) if omega_dot is None else omega_dot
     stiffness = mission.stiffness.k_design if stiffness is None else stiffness
     A, B, C, D = drag_free_matrices(omega, omega_dot, stiffness, mission.masses.m_inv)
+    if gravity_gradient:
+        A[3:, :3] += mission.orbit.mean_motion_rad_s ** 2 * np.diag([-1.0, -1.0, 2.0])  # eq. (20c)
     return ct.ss(A, B, C, D, name="drag_free",
                  states=[f"r_c{a}" for a in AXES] + [f"v_c{a}" for a in AXES],
                  inputs=[f"u_T{a}" for a in AXES], outputs=[f"r_c{a}" for a in AXES])
