@@ -139,6 +139,23 @@ def test_closed_loop_lft_matches_the_interconnected_perturbed_loop(loop, unc, in
             assert np.max(np.abs(X - Y), initial=0.0) <= 1e-9 * np.max(np.abs(Y), initial=0.0)
 
 
+def test_balanced_closed_loop_lft_is_an_exact_similarity(unc, inputs):
+    """Power-of-two state scaling: same Delta channels, same poles, same responses."""
+    loop = "pitch"
+    inp = inputs[loop]
+    space = parameter_space(loop, inp.mission, unc)
+    K = read_design(ROOT / "designs" / f"{loop}.json").K.abcd()
+    raw = closed_loop_lft(loop, inp.mission, inp.weights, space, K, balance=False)
+    bal = closed_loop_lft(loop, inp.mission, inp.weights, space, K)
+    assert not np.array_equal(raw.A, bal.A)
+    np.testing.assert_array_equal(raw.D, bal.D)
+    d = np.random.default_rng(1).uniform(-1, 1, len(space))
+    for w in (1e-3, 1e-1):
+        H = [C @ np.linalg.solve(1j * w * np.eye(A.shape[0]) - A, B) + D
+             for A, B, C, D in (raw.at(d), bal.at(d))]
+        assert np.max(np.abs(H[0] - H[1])) <= 1e-8 * np.max(np.abs(H[1]))
+
+
 def test_gravity_gradient_option_changes_only_the_position_rows(inputs):
     """eq. (20c) added to eq. (21) by keyword; default off leaves the design plant as it is."""
     inp = inputs["drag_free"]

@@ -458,7 +458,7 @@ def closed_loop_lft(loop: str, mission, weights, space: ParameterSpace, K, *,
                               check_unused=False))
     A, B, C, D = (np.asarray(getattr(N, m), dtype=float) for m in "ABCD")
     if balance and A.size:
-        t, _ = sla.matrix_balance(A, permute=False, separate=True)
+        _, (t, _) = sla.matrix_balance(A, permute=False, separate=True)
         A, B, C = A * t[None, :] / t[:, None], B / t[:, None], C * t[None, :]
     return ClosedLoopLft(A, B, C, D, plft.S.index.copy(), r, len(names["exogenous"]),
                          len(names["performance"]), plft.coords)
