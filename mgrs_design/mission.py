@@ -459,6 +459,7 @@ def load_mission(path: str | Path | None = None) -> Mission:
     )
     t.done()
     margins = parse_margins(top.table("margins"))
+    top.raw("uncertainty")  # validated by mgrs_design.robust.uncertainty (robustness analysis)
     top.done()
 
     return Mission(src, orbit, masses, inertia, stiffness, test_mass, thrusters, delays,
