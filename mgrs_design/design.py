@@ -38,7 +38,7 @@ from .shaping import LoopWeights, load_weights
 
 __all__ = [
     "DesignInputs", "DesignResult", "load_inputs", "synthesize", "artifact_document",
-    "design_loops", "write_design_files", "weight_file", "MISSION_FILE", "THRUSTER_FILE",
+    "design_loops", "weight_file", "MISSION_FILE", "THRUSTER_FILE",
     "DESIGNS_DIR", "band_inverse_weight_max", "scaled_realization", "design_set_files",
     "write_design_set",
 ]
@@ -261,7 +261,7 @@ def artifact_document(result: DesignResult, *, version: str | None = None) -> di
     :func:`mgrs_design.certify.verify_discrete_loop` and stores its figures in ``metrics``.
     """
     from . import __version__
-    from .artifact.io import CONVENTION, SCHEMA_NAME, inputs_sha256, loop_dt
+    from .artifact import CONVENTION, SCHEMA_NAME, inputs_sha256, loop_dt
     from .certify import verify_discrete_loop
     from .discretize import controller_discrete
     from .interconnect import DISCRETE_METHOD, generalized_plant_discrete
@@ -322,28 +322,18 @@ def _margins_and_index(result: DesignResult, doc: dict) -> dict:
     return {"margins": margins, **margin_summary(margins), **idx}
 
 
-def write_design_files(doc: dict, root: str | Path = ".") -> tuple[Path, Path]:
-    """Write ``designs/<loop>.json`` and its C header ``designs/<loop>.h`` atomically."""
-    from .artifact.c_header import write_header
-    from .artifact.io import read_design, write_design
+def _document_files(doc: dict, mission=None, root: Path | None = None) -> tuple[str, str]:
+    """The canonical JSON text of a document and the C header generated from exactly that
+    text, after validating it (against the mission's sampling when given; messages name the
+    file under ``root`` when given)."""
+    from .artifact import Design, canonical_json, header_text, validate_document
 
-    root = Path(root)
-    jpath = root / DESIGNS_DIR / f"{doc['loop']}.json"
-    write_design(jpath, doc, mission=None)
-    hpath = jpath.with_suffix(".h")
-    write_header(hpath, read_design(jpath))
-    return jpath, hpath
-
-
-def _prevalidate(doc: dict, root: Path, mission) -> None:
-    """Validate a document and render its header without writing anything."""
-    from .artifact.c_header import header_text
-    from .artifact.io import Design, canonical_json, validate_document
-
-    path = root / DESIGNS_DIR / f"{doc['loop']}.json"
-    plain = json.loads(canonical_json(doc))
-    validate_document(plain, str(path), mission=mission)
-    header_text(Design.from_document(plain, path))
+    path = DESIGNS_DIR / f"{doc['loop']}.json"
+    where = path if root is None else root / path
+    text = canonical_json(doc)
+    plain = json.loads(text)
+    validate_document(plain, str(where), mission=mission)
+    return text, header_text(Design.from_document(plain, path))
 
 
 def design_loops(loops: Iterable[str], root: str | Path = ".", *, write: bool = True,
@@ -379,7 +369,7 @@ def design_loops(loops: Iterable[str], root: str | Path = ".", *, write: bool = 
     for inp in it:
         result = synthesize(inp, **synth_options)
         doc = artifact_document(result)
-        _prevalidate(doc, root, inp.mission)
+        _document_files(doc, inp.mission, root)      # validated before anything is written
         made.append((result, doc))
     if not write:
         return [(result, doc, None) for result, doc in made]
@@ -389,19 +379,10 @@ def design_loops(loops: Iterable[str], root: str | Path = ".", *, write: bool = 
 
 def design_set_files(docs: Sequence[dict]) -> dict[str, str]:
     """``{file name: text}`` of the design set for ``docs``: each loop's canonical JSON and the
-    C header generated from exactly that JSON (validated; same bytes as
-    :func:`write_design_files`)."""
-    from .artifact.c_header import header_text
-    from .artifact.io import Design, canonical_json, validate_document
-
+    C header generated from exactly that JSON (validated)."""
     files = {}
     for doc in docs:
-        jpath = DESIGNS_DIR / f"{doc['loop']}.json"
-        text = canonical_json(doc)
-        plain = json.loads(text)
-        validate_document(plain, str(jpath))
-        files[jpath.name] = text
-        files[jpath.with_suffix(".h").name] = header_text(Design.from_document(plain, jpath))
+        files[f"{doc['loop']}.json"], files[f"{doc['loop']}.h"] = _document_files(doc)
     return files
 
 
@@ -411,7 +392,7 @@ def _write_all(docs: Sequence[dict], root: Path) -> list[tuple[Path, Path]]:
     files are carried over, and a failure, Ctrl-C or kill at any moment leaves either the
     entire previous ``designs/`` or the entire new one."""
     from .artifact.designset import set_members
-    from .artifact.io import LOOPS as DECLARED
+    from .artifact import LOOPS as DECLARED
     from .artifact.outputset import commit_set
 
     files = design_set_files(docs)

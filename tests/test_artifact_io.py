@@ -15,6 +15,7 @@ import pytest
 from mgrs_design.artifact import (SCHEMA_NAME, JsonController, canonical_json, inputs_sha256,
                                   read_design, schema, stale_inputs, write_design)
 from mgrs_design.errors import ArtifactError
+from mgrs_design.project import DESIGN_COMMAND
 from mgrs_design.mission import load_mission
 from test_artifact_fixtures import ROOT, synthetic_doc
 
@@ -130,7 +131,7 @@ def test_refuses_dt_disagreeing_with_mission_file(written, tmp_path):
 def test_refuses_invalid_json_and_missing_file(written, tmp_path):
     written.write_text(written.read_text()[:-20])
     assert "invalid JSON at line" in refused(written)
-    assert "run make designs" in refused(tmp_path / "absent.json")
+    assert f"run {DESIGN_COMMAND}" in refused(tmp_path / "absent.json")
 
 
 @pytest.mark.parametrize("mutate, key", [

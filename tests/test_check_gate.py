@@ -158,7 +158,7 @@ def test_sampling_rate_change_is_stale_not_corrupt(root, capsys):
     assert rc == 1                                  # a stale design, not exit 2 (corrupt)
     assert not any(": error:" in e for e in err)
     assert any("pitch.json: stale: controller.discrete.dt is 0.2 s but 1 / [sampling] "
-               "attitude_hz" in e and "run make designs" in e for e in err), err
+               "attitude_hz" in e and "run mgrs-design design all" in e for e in err), err
 
 
 def test_weights_edited_while_designing_is_stale(root, capsys, monkeypatch):

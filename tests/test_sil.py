@@ -19,6 +19,7 @@ from mgrs_design.artifact import (CController, JsonController, build_shared_libr
                                   write_header)
 from mgrs_design.artifact.c_header import GCC_FLAGS
 from mgrs_design.errors import ArtifactError
+from mgrs_design.project import DESIGN_COMMAND
 from test_artifact_fixtures import ROOT, SIZES, synthetic_doc
 
 LOOPS = tuple(SIZES)
@@ -196,7 +197,7 @@ def test_verify_header_finds_edits_and_stale_headers(built, tmp_path, mission):
     problems = verify_header(h, other)
     assert any("COEFFS_SHA256" in p for p in problems)
     assert verify_header(tmp_path / "none.h", d) == [f"{tmp_path / 'none.h'}: header missing; "
-                                                     "run make designs"]
+                                                     f"run {DESIGN_COMMAND}"]
 
 
 def test_ccontroller_refuses_wrong_sizes(built):

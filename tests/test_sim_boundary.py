@@ -14,7 +14,7 @@ FORBIDDEN = ("mgrs_design.hinf", "mgrs_design.shaping", "mgrs_design.interconnec
              "mgrs_design.models", "mgrs_design.discretize")
 ALLOWED_PREFIXES = ("mgrs_design.sim", "mgrs_design.artifact", "mgrs_design.mission",
                     "mgrs_design.config", "mgrs_design.errors", "mgrs_design.thrusters",
-                    "mgrs_design.commands")
+                    "mgrs_design.commands", "mgrs_design.project")
 
 # The package's own __init__ imports the design models for the public API, so the child process
 # registers a bare ``mgrs_design`` package (no __init__ executed) and imports only the simulator
@@ -35,7 +35,7 @@ def test_sim_imports_no_synthesis_code():
                          capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert out.returncode == 0, out.stderr
     loaded = json.loads(out.stdout.strip().splitlines()[-1])
-    assert "mgrs_design.sim.runner" in loaded and "mgrs_design.artifact.io" in loaded
+    assert "mgrs_design.sim.runner" in loaded and "mgrs_design.artifact.model" in loaded
     bad = [m for m in loaded if m.startswith(FORBIDDEN)]
     assert bad == [], f"the simulator imports synthesis code: {bad}"
     unexpected = [m for m in loaded if not m.startswith(ALLOWED_PREFIXES)]

@@ -33,7 +33,9 @@ from typing import Any
 import numpy as np
 
 from ..errors import ArtifactError
-from .io import Design, atomic_write_text
+from ..project import DESIGN_COMMAND
+from .files import atomic_write_text
+from .model import Design
 
 __all__ = ["header_text", "write_header", "verify_header", "coefficients_sha256",
            "build_shared_library", "CController", "GCC_FLAGS"]
@@ -87,7 +89,7 @@ def header_text(design: Design, loop: str | None = None) -> str:
     Parameters
     ----------
     design : Design
-        A design read by :func:`~mgrs_design.artifact.io.read_design`.
+        A design read by :func:`~mgrs_design.artifact.model.read_design`.
     loop : str, optional
         Identifier used in names (default ``design.loop``), lower case.
 
@@ -208,7 +210,7 @@ def verify_header(h_path: str | Path, design: Design) -> list[str]:
     try:
         text = h_path.read_text(encoding="utf-8")
     except FileNotFoundError:
-        return [f"{h_path}: header missing; run make designs"]
+        return [f"{h_path}: header missing; run {DESIGN_COMMAND}"]
     except (OSError, UnicodeDecodeError) as exc:
         return [f"{h_path}: cannot read: {exc}"]
     P = f"MGRS_{design.loop.upper()}"
@@ -224,13 +226,13 @@ def verify_header(h_path: str | Path, design: Design) -> list[str]:
     for name, value in want.items():
         found = mac.get(name)
         if found is None:
-            problems.append(f"{h_path}: {name}: missing; run make designs")
+            problems.append(f"{h_path}: {name}: missing; run {DESIGN_COMMAND}")
         elif found != value:
             problems.append(f"{h_path}: {name}: expected {value} from {design.path}, found "
-                            f"{found}; run make designs")
+                            f"{found}; run {DESIGN_COMMAND}")
     if not problems and text != header_text(design):
         problems.append(f"{h_path}: text differs from the header generated from {design.path} "
-                        "(edited by hand?); run make designs")
+                        f"(edited by hand?); run {DESIGN_COMMAND}")
     return problems
 
 
@@ -277,7 +279,7 @@ def build_shared_library(h_path: str | Path, out_dir: str | Path, real: str = "d
     try:
         text = h_path.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise ArtifactError(f"{h_path}: header missing; run make designs") from None
+        raise ArtifactError(f"{h_path}: header missing; run {DESIGN_COMMAND}") from None
     loop = _header_loop(text, h_path)
     if shutil.which(cc) is None:
         raise FileNotFoundError(f"C compiler {cc!r} not found on PATH")

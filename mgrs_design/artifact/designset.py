@@ -16,8 +16,11 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from ..errors import ArtifactError
+from ..project import DESIGN_COMMAND
 from .c_header import header_text
-from .io import LOOPS, Design, design_from_bytes, loop_dt, stale_inputs
+from .model import Design, design_from_bytes
+from .provenance import stale_inputs
+from .validation import LOOPS, loop_dt, sampling_rate_key
 from .outputset import read_set
 
 __all__ = ["DesignFiles", "set_members", "sampling_mismatch", "header_mismatch",
@@ -42,20 +45,20 @@ def sampling_mismatch(design: Design, mission: Any, *, dt_rtol: float | None = N
                       ) -> str | None:
     """Why ``design`` does not match the mission's ``[sampling]`` table (None: it does).
 
-    ``dt_rtol`` defaults to 16 eps, as in :func:`~.io.validate_document`.
+    ``dt_rtol`` defaults to 16 eps, as in :func:`~.validation.validate_document`.
     """
     import numpy as np
 
     rtol = 16 * np.finfo(float).eps if dt_rtol is None else float(dt_rtol)
     want = loop_dt(mission, design.loop)
-    rate = "drag_free_hz" if design.loop == "drag_free" else "attitude_hz"
+    rate = sampling_rate_key(design.loop)
     if abs(design.dt - want) > rtol * want:
         return (f"{design.path}: stale: controller.discrete.dt is {design.dt!r} s but 1 / "
-                f"[sampling] {rate} of {mission.source} is {want!r} s; run make designs")
+                f"[sampling] {rate} of {mission.source} is {want!r} s; run {DESIGN_COMMAND}")
     if design.delay_samples != mission.sampling.delay_samples:
         return (f"{design.path}: stale: controller.discrete.delay_samples is "
                 f"{design.delay_samples} but [sampling] delay_samples of {mission.source} is "
-                f"{mission.sampling.delay_samples}; run make designs")
+                f"{mission.sampling.delay_samples}; run {DESIGN_COMMAND}")
     return None
 
 
@@ -67,7 +70,7 @@ def header_mismatch(design: Design, header: bytes, h_path: str | Path) -> str | 
     la, lb = header.splitlines(), want.splitlines()
     line = next((i for i, (a, b) in enumerate(zip(la, lb)) if a != b), min(len(la), len(lb)))
     return (f"{h_path}: expected the header generated from {design.path}, found different "
-            f"bytes from line {line + 1} on; run make designs")
+            f"bytes from line {line + 1} on; run {DESIGN_COMMAND}")
 
 
 def read_design_files(designs_dir: str | Path, loops: Iterable[str] = LOOPS
@@ -121,7 +124,7 @@ def load_design_set(designs_dir: str | Path, mission: Any, root: str | Path,
         if stale:
             raise ArtifactError(f"{d.path}: provenance.input_files: expected the recorded "
                                 f"sha256 of {stale[0]}, found a changed or missing file (stale "
-                                "design); run make designs")
+                                f"design); run {DESIGN_COMMAND}")
         why = sampling_mismatch(d, mission)
         if why:
             raise ArtifactError(why)

@@ -30,13 +30,13 @@ import os
 import re
 import secrets
 import shutil
-import signal
-import threading
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterable, Mapping
 
 from ..errors import ArtifactError
+from ..project import DESIGN_COMMAND
+from .files import fsync_dir, listing_sha256, signals_held
+from .files import write_new_file as _write_file
 
 __all__ = ["MANIFEST_NAME", "SET_SCHEMA", "commit_set", "read_set", "load_manifest", "recover", "set_digest",
            "manifest_text", "exchange_supported", "scratch_dir"]
@@ -59,8 +59,7 @@ def _stage_re(name: str) -> re.Pattern:
 
 def set_digest(files: Mapping[str, str]) -> str:
     """sha256 (hex) of ``"<sha256>  <name>\\n"`` lines sorted by name."""
-    listing = "".join(f"{files[n]}  {n}\n" for n in sorted(files))
-    return hashlib.sha256(listing.encode("utf-8")).hexdigest()
+    return listing_sha256(files)
 
 
 def manifest_text(files: Mapping[str, bytes]) -> str:
@@ -113,33 +112,6 @@ def _exchange(a: Path, b: Path) -> bool:
     raise OSError(err, os.strerror(err), str(b))
 
 
-@contextmanager
-def _signals_held():
-    """Hold SIGINT and SIGTERM back (main thread only) for the few system calls of a switch."""
-    main = threading.current_thread() is threading.main_thread()
-    sigs = {signal.SIGINT, signal.SIGTERM}
-    if main:
-        signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
-    try:
-        yield
-    finally:
-        if main:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, sigs)
-
-
-def _fsync_dir(path: Path) -> None:
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:  # pragma: no cover
-        return
-    try:
-        os.fsync(fd)
-    except OSError:  # pragma: no cover - some filesystems cannot fsync a directory
-        pass
-    finally:
-        os.close(fd)
-
-
 def recover(target: str | Path) -> None:
     """Finish or undo an interrupted commit of ``target``; remove every leftover.
 
@@ -167,17 +139,6 @@ def recover(target: str | Path) -> None:
                     p.unlink()
                 except OSError:  # pragma: no cover
                     pass
-
-
-def _write_file(path: Path, data: bytes) -> None:
-    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
-    try:
-        view = memoryview(data)
-        while view:
-            view = view[os.write(fd, view):]
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 def _link_or_copy(src, dst):
@@ -252,8 +213,8 @@ def commit_set(target: str | Path, files: Mapping[str, str | bytes], *,
         for name in sorted(n for n in data if n in files):
             _write_file(stage / name, data[name])
         _write_file(stage / MANIFEST_NAME, manifest_text(data).encode("utf-8"))
-        _fsync_dir(stage)
-        with _signals_held():
+        fsync_dir(stage)
+        with signals_held():
             if not target.exists():
                 os.rename(stage, target)
                 stage = None
@@ -264,7 +225,7 @@ def commit_set(target: str | Path, files: Mapping[str, str | bytes], *,
                 os.rename(target, old)
                 os.rename(stage, target)
                 stage = old
-            _fsync_dir(target.parent)
+            fsync_dir(target.parent)
             if stage is not None:
                 shutil.rmtree(stage, ignore_errors=True)
                 stage = None
@@ -296,7 +257,7 @@ def load_manifest(target: Path) -> dict:
         raw = mpath.read_bytes()
     except FileNotFoundError:
         raise ArtifactError(f"{mpath}: expected the manifest of the output set, found none "
-                            "(an incomplete or hand-assembled set); run make designs") from None
+                            f"(an incomplete or hand-assembled set); run {DESIGN_COMMAND}") from None
     except OSError as exc:
         raise ArtifactError(f"{mpath}: <file>: expected a readable manifest, found "
                             f"<{exc.strerror or exc}>") from None
@@ -354,12 +315,12 @@ def read_set(target: str | Path, names: Iterable[str]) -> dict[str, bytes]:
         want = doc["files"].get(name)
         if want is None:
             raise ArtifactError(f"{path}: expected a member of the output set listed in "
-                                f"{MANIFEST_NAME}, found none; run make designs")
+                                f"{MANIFEST_NAME}, found none; run {DESIGN_COMMAND}")
         try:
             raw = path.read_bytes()
         except FileNotFoundError:
             raise ArtifactError(f"{path}: expected the file listed in {MANIFEST_NAME}, found "
-                                "none; run make designs") from None
+                                f"none; run {DESIGN_COMMAND}") from None
         except IsADirectoryError:
             raise ArtifactError(f"{path}: <file>: expected a file listed in {MANIFEST_NAME}, "
                                 "found a directory") from None
@@ -370,6 +331,6 @@ def read_set(target: str | Path, names: Iterable[str]) -> dict[str, bytes]:
         if got != want:
             raise ArtifactError(f"{path}: expected sha256 {want[:16]}... recorded in "
                                 f"{MANIFEST_NAME}, found {got[:16]}... (changed after the set "
-                                "was written); run make designs")
+                                f"was written); run {DESIGN_COMMAND}")
         out[name] = raw
     return out

@@ -10,7 +10,6 @@ figures) are one output set (:func:`~mgrs_design.artifact.outputset.commit_set`)
 
 from __future__ import annotations
 
-import ctypes
 import json
 import time
 from pathlib import Path
@@ -21,6 +20,7 @@ import numpy as np
 from ..artifact import CController, build_shared_library
 from ..artifact.designset import load_design_set
 from ..artifact.outputset import commit_set, scratch_dir
+from ..artifact.steppers import CStepper
 from ..errors import ArtifactError, InputError
 from .runner import LoopController, SimOptions, simulate, true_configuration
 from .summary import GATE_NAMES, summarize
@@ -84,49 +84,6 @@ def load_controllers(designs_dir: str | Path, mission, *, kind: str = "json",
             out[loop] = LoopController(d.dt, ny, nu, stepper=CStepper(CController(
                 lib, loop, K.nstates, ny, nu)), name=loop)
     return out
-
-
-class CStepper:
-    """Step a compiled header with numpy buffers passed by pointer (no per-element copies).
-
-    Built on a :class:`~mgrs_design.artifact.CController` (which checks the library's sizes)
-    and the symbols :func:`~mgrs_design.artifact.build_shared_library` exports
-    (``mgrs_<loop>_lib_reset``, ``_lib_step``, ``_lib_state_size``, ``_lib_real_size``); the
-    simulator's hot loop calls :meth:`step` 288,000 times in 8 hours.
-
-    Parameters
-    ----------
-    controller : CController
-        Loaded library (double precision).
-    """
-
-    def __init__(self, controller: CController):
-        lib, loop = controller.lib, controller.loop
-        f = lambda name: getattr(lib, f"mgrs_{loop}_lib_{name}")  # noqa: E731
-        if f("real_size")() != ctypes.sizeof(ctypes.c_double):
-            raise ArtifactError(f"{loop}: the simulator drives double-precision libraries only")
-        f("state_size").restype = ctypes.c_size_t
-        self._state = ctypes.create_string_buffer(max(int(f("state_size")()), 1))
-        self._reset_fn, self._step_fn = f("reset"), f("step")
-        self._reset_fn.argtypes = [ctypes.c_void_p]
-        self._reset_fn.restype = None
-        self._step_fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
-        self._step_fn.restype = None
-        self.ny, self.nu = controller.ny, controller.nu
-        self.y = np.zeros(self.ny)
-        self.u = np.zeros(self.nu)
-        self._args = (ctypes.addressof(self._state), self.y.ctypes.data, self.u.ctypes.data)
-        self.reset()
-
-    def reset(self) -> None:
-        """Zero the controller state (``mgrs_<loop>_reset``)."""
-        self._reset_fn(self._args[0])
-
-    def step(self, y) -> np.ndarray:
-        """One sample: ``u = C x + D y``, ``x <- A x + B y``; returns a copy of ``u``."""
-        self.y[:] = y
-        self._step_fn(*self._args)
-        return self.u.copy()
 
 
 def _allocator(mission, geometry_path, smoothing):

@@ -1,4 +1,4 @@
-"""The weight language: H-infinity shaping weights from TOML tables, checked on load.
+"""The weight language: H-infinity shaping weights read from TOML tables, checked on load.
 
 A weight is a SISO transfer function built as a product of documented factors (docs/weights.md):
 
@@ -47,30 +47,25 @@ open right half-plane. Magnitudes are held to physical ranges:
   the synthesis would otherwise fail later with overflow warnings and an A1/A2 message naming
   no file.
 
-The numerical core (:func:`weight_matrices`, :func:`weight_response`) works on arrays; the
-StateSpace layer is :meth:`Weight.ss`.
+The weights built here are the numerics of :mod:`.weights` (arrays, and the StateSpace layer
+:meth:`~.weights.Weight.ss`); the levels are those of :mod:`.levels`.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
 
-from .config import Table, load_toml
-from .errors import InputError
+from ..config import Table, load_toml
+from ..errors import InputError
+from .levels import LINE_LEVEL_NAMES, named_levels
+from .weights import LOOP_AXES, TWO_PI, LoopWeights, Section, Weight, weight_response
 
-__all__ = [
-    "Section", "Weight", "LoopWeights", "load_weights", "loop_weights_from_data", "LOOP_AXES",
-    "named_levels",
-    "parse_weight", "weight_matrices", "weight_response",
-    "LEVEL_NAMES", "LINE_LEVEL_NAMES", "line_asd",
-]
-
-TWO_PI = 2.0 * math.pi
+__all__ = ["parse_weight", "load_weights", "loop_weights_from_data", "FACTOR_RANGE",
+           "CONSTANT_RANGE"]
 
 FACTOR_RANGE = (1e-6, 1e6)
 """Range of a dimensionless gain factor applied to a named level (see the module docstring)."""
@@ -80,250 +75,6 @@ CONSTANT_RANGE = (1e-20, 1e20)
 
 _WHY_FACTOR = "a dimensionless factor on a physical level"
 _WHY_CONSTANT = "an SI weight constant; this mission's levels span 4e-13 to 2.5e12"
-
-LEVEL_NAMES = (
-    "thrust_noise_x", "thrust_noise_y", "thrust_noise_z",
-    "torque_noise_x", "torque_noise_y", "torque_noise_z",
-    "doss_noise", "eq18", "eq26", "eq27_angle", "eq27_rate", "acceleration_bound",
-    "magnetic_torque", "thrust_noise_axis",
-)
-"""Names accepted by ``level`` (see :func:`named_levels` for their definitions)."""
-
-LINE_LEVEL_NAMES = (
-    "srp_line", "drag_mean_line", "drag_variation_line", "radial_line",
-    "magnetic_torque_line", "force_envelope_line", "torque_envelope_line",
-)
-"""Environmental line levels, available when the weight file gives ``welch_segment_s``."""
-
-
-def line_asd(amplitude: float, segment_s: float, *, constant: bool) -> float:
-    """The ASD level with which a deterministic line appears in a Welch estimate.
-
-    A one-sided Welch estimate with segments of ``T = segment_s`` seconds has bins of width
-    ``df = 1 / T``. A sinusoid of amplitude ``A`` puts its power ``A^2 / 2`` in one bin: ASD
-    ``A / sqrt(2 df) = A sqrt(T / 2)``; a constant ``A`` puts ``A^2`` in the DC bin: ASD
-    ``A sqrt(T)``. This is how the periodic environment of Fig. 3 enters "a unified spectral
-    density framework" (Sec. 6.2) and how the simulator's Welch estimate (Sec. 7: 4-hour
-    segments) sees it.
-    """
-    return float(amplitude * math.sqrt(segment_s if constant else 0.5 * segment_s))
-
-
-def named_levels(mission, row_norms: Sequence[float], *,
-                 welch_segment_s: float | None = None) -> dict[str, float]:
-    """Physical levels a weight may name, resolved from the mission file and the row norms.
-
-    Parameters
-    ----------
-    mission : Mission
-        The loaded mission file.
-    row_norms : array_like, shape (6,)
-        l1 norms of the rows of the thruster configuration matrix: forces (N per N of thrust)
-        then torques (N m per N).
-
-    Returns
-    -------
-    dict
-        ``thrust_noise_<axis>``: single-thruster noise x force-row l1 norm / m_s (m/s^2/rtHz),
-        Sec. 6.2 (not yet doubled); ``torque_noise_<axis>``: single-thruster noise x torque-row
-        l1 norm (N m/rtHz), Sec. 6.3; ``doss_noise`` (m/rtHz), Sec. 6.2; ``eq18`` the r_c bound
-        (m/rtHz); ``eq26`` the attitude noise level of eq. (26) (rad/rtHz); ``eq27_angle``,
-        ``eq27_rate`` (rad/rtHz, rad/s/rtHz); ``acceleration_bound`` the relaxed
-        0.4 urad/s^2/rtHz of Sec. 6.3; ``magnetic_torque`` the magnetic torque amplitude (N m);
-        ``thrust_noise_axis`` the paper's doubled per-axis bound 0.5e-8 m/s^2/rtHz (Sec. 6.3).
-        With ``welch_segment_s`` also the environmental lines of :data:`LINE_LEVEL_NAMES`
-        (:func:`line_asd`; forces over m_s in m/s^2/rtHz, torques in N m/rtHz), from the mission
-        ``[environment]`` and ``[envelope]`` tables (Sec. 5.4): ``srp_line`` the cross-track
-        SRP as a constant; ``drag_mean_line`` the mean in-track drag as a constant;
-        ``drag_variation_line`` its half range as a sinusoid; ``radial_line`` the radial bound
-        as a constant (it also bounds a sinusoid of that amplitude); ``magnetic_torque_line``
-        the magnetic torque as a sinusoid; ``force_envelope_line`` and
-        ``torque_envelope_line`` the largest force and torque of the envelope as constants.
-    welch_segment_s : float, optional
-        Welch segment length [s] for the line levels (Sec. 7: 4 hours).
-    """
-    rn = np.asarray(row_norms, dtype=float)
-    if rn.shape != (6,) or not np.all(np.isfinite(rn)) or np.any(rn <= 0):
-        raise ValueError(f"row_norms: expected 6 positive finite numbers, found {row_norms!r}")
-    noise = mission.thrusters.noise_n_rthz
-    ms = mission.masses.satellite_kg
-    req = mission.requirements
-    levels = {f"thrust_noise_{a}": noise * rn[i] / ms for i, a in enumerate("xyz")}
-    levels.update({f"torque_noise_{a}": noise * rn[3 + i] for i, a in enumerate("xyz")})
-    levels.update(
-        doss_noise=mission.sensors.doss_noise_m_rthz,
-        eq18=req.control_error_m_rthz,
-        eq26=mission.attitude_noise_level(),
-        eq27_angle=req.angle_rad_rthz,
-        eq27_rate=req.rate_rad_s_rthz,
-        acceleration_bound=req.acceleration_rad_s2_rthz,
-        magnetic_torque=mission.environment.magnetic_torque_max_nm,
-        thrust_noise_axis=req.thrust_noise_axis_m_s2_rthz,
-    )
-    if welch_segment_s is not None:
-        T = float(welch_segment_s)
-        if not (T > 0 and math.isfinite(T)):
-            raise ValueError(f"welch_segment_s: expected a positive duration, found {T!r}")
-        env, env_box = mission.environment, mission.envelope
-        drag = np.asarray(env.drag_in_track_n, dtype=float)
-        fmax = float(np.max(np.abs(np.concatenate([env_box.force_min_n, env_box.force_max_n]))))
-        mmax = float(np.max(np.abs(np.concatenate([env_box.torque_min_nm,
-                                                   env_box.torque_max_nm]))))
-        levels.update(
-            srp_line=line_asd(abs(env.srp_cross_track_n) / ms, T, constant=True),
-            drag_mean_line=line_asd(float(np.mean(drag)) / ms, T, constant=True),
-            drag_variation_line=line_asd(0.5 * float(drag[1] - drag[0]) / ms, T,
-                                         constant=False),
-            radial_line=line_asd(env.radial_max_n / ms, T, constant=True),
-            magnetic_torque_line=line_asd(env.magnetic_torque_max_nm, T, constant=False),
-            force_envelope_line=line_asd(fmax / ms, T, constant=True),
-            torque_envelope_line=line_asd(mmax, T, constant=True),
-        )
-    return {k: float(v) for k, v in levels.items()}
-
-
-@dataclass(frozen=True)
-class Section:
-    """One first- or second-order factor of a weight, with unit low-frequency gain.
-
-    ``kind`` is ``"lead"`` ((1 + s/z) / (1 + s/p)), ``"lag"`` (1 / (1 + s/p)), ``"deriv"``
-    (s / (1 + s/p)), ``"makeweight"`` ((h s + d w0) / (s + w0), not unit DC gain),
-    or ``"resonance"``; angular frequencies in rad/s.
-    """
-
-    kind: str
-    params: tuple[float, ...]
-
-
-def _section_matrices(sec: Section):
-    k, p = sec.kind, sec.params
-    if k == "lead":
-        z, w = p
-        return (np.array([[-w]]), np.array([[1.0]]), np.array([[(w / z) * (z - w)]]),
-                np.array([[w / z]]))
-    if k == "lag":
-        (w,) = p
-        return np.array([[-w]]), np.array([[1.0]]), np.array([[w]]), np.zeros((1, 1))
-    if k == "deriv":
-        (w,) = p
-        return np.array([[-w]]), np.array([[1.0]]), np.array([[-w * w]]), np.array([[w]])
-    if k == "makeweight":
-        d, h, w0 = p
-        return np.array([[-w0]]), np.array([[1.0]]), np.array([[w0 * (d - h)]]), np.array([[h]])
-    if k == "resonance":
-        wn, zeta, peak = p
-        A = np.array([[0.0, wn], [-wn, -2.0 * zeta * wn]])
-        return (A, np.array([[0.0], [1.0]]),
-                np.array([[0.0, 2.0 * zeta * (peak - 1.0) * wn]]), np.ones((1, 1)))
-    raise ValueError(f"unknown section kind {k!r}")
-
-
-def _section_response(sec: Section, s: np.ndarray) -> np.ndarray:
-    k, p = sec.kind, sec.params
-    if k == "lead":
-        z, w = p
-        return (1.0 + s / z) / (1.0 + s / w)
-    if k == "lag":
-        return 1.0 / (1.0 + s / p[0])
-    if k == "deriv":
-        return s / (1.0 + s / p[0])
-    if k == "makeweight":
-        d, h, w0 = p
-        return (h * s + d * w0) / (s + w0)
-    wn, zeta, peak = p
-    return (s**2 + 2.0 * peak * zeta * wn * s + wn**2) / (s**2 + 2.0 * zeta * wn * s + wn**2)
-
-
-def weight_response(gain: float, sections: Sequence[Section], f_hz) -> np.ndarray:
-    """Complex frequency response of ``gain * prod(sections)`` at ``f_hz`` (Hz)."""
-    s = 1j * TWO_PI * np.asarray(f_hz, dtype=float)
-    out = np.full(s.shape, complex(gain))
-    for sec in sections:
-        out = out * _section_response(sec, s)
-    return out
-
-
-def weight_matrices(gain: float, sections: Sequence[Section]):
-    """State-space arrays (A, B, C, D) of ``gain * prod(sections)`` as a cascade.
-
-    Each section keeps its own well-scaled first- or second-order realization (no polynomial
-    expansion, whose coefficients span many decades for corners in the micro-hertz range).
-    """
-    A = np.zeros((0, 0))
-    B = np.zeros((0, 1))
-    C = np.zeros((1, 0))
-    D = np.array([[float(gain)]])
-    for sec in sections:  # series: x = [x_prev; x_sec], u_sec = y_prev
-        a, b, c, d = _section_matrices(sec)
-        n0, n1 = A.shape[0], a.shape[0]
-        A = np.block([[A, np.zeros((n0, n1))], [b @ C, a]])
-        B = np.vstack([B, b @ D])
-        C = np.hstack([d @ C, c])
-        D = d @ D
-    return A, B, C, D
-
-
-@dataclass(frozen=True)
-class Weight:
-    """A checked SISO weight ``gain * prod(sections)``.
-
-    Attributes
-    ----------
-    name : str
-        ``"<file>: [<table>]"``, used in messages.
-    gain : float
-        The resolved positive constant.
-    sections : tuple of Section
-    description : str
-        The TOML ``description`` (what spectrum or requirement the weight bounds).
-    """
-
-    name: str
-    gain: float
-    sections: tuple[Section, ...]
-    description: str = ""
-    zeros: tuple[complex, ...] = field(default=(), repr=False)
-    poles: tuple[complex, ...] = field(default=(), repr=False)
-
-    @property
-    def order(self) -> int:
-        return sum(2 if s.kind == "resonance" else 1 for s in self.sections)
-
-    @property
-    def derivatives(self) -> int:
-        """Number of zeros at the origin (the ``s**k`` factor)."""
-        return sum(1 for s in self.sections if s.kind == "deriv")
-
-    def without_derivatives(self) -> "Weight":
-        """This weight divided by ``s**k``: each ``s / (1 + s/p)`` factor becomes ``1 / (1 + s/p)``.
-
-        Lets the interconnection apply ``s**k`` exactly, as the k-th time derivative of a plant
-        output, instead of realizing a high-pass that cancels at low frequency.
-        """
-        secs = tuple(Section("lag", s.params) if s.kind == "deriv" else s for s in self.sections)
-        zeros = tuple(z for z in self.zeros if z != 0)
-        return Weight(self.name, self.gain, secs, self.description, zeros, self.poles)
-
-    def matrices(self):
-        """(A, B, C, D) arrays, see :func:`weight_matrices`."""
-        return weight_matrices(self.gain, self.sections)
-
-    def response(self, f_hz) -> np.ndarray:
-        """Complex response at ``f_hz`` (Hz)."""
-        return weight_response(self.gain, self.sections, f_hz)
-
-    def magnitude(self, f_hz) -> np.ndarray:
-        """``|w(j 2 pi f)|`` at ``f_hz`` (Hz)."""
-        return np.abs(self.response(f_hz))
-
-    def ss(self, *, name: str, inputs, outputs, states: str | None = None):
-        """The weight as a named :class:`control.StateSpace`."""
-        import control as ct
-
-        A, B, C, D = self.matrices()
-        prefix = states or "x"
-        return ct.ss(A, B, C, D, name=name, inputs=inputs, outputs=outputs,
-                     states=[f"{prefix}{i}" for i in range(A.shape[0])])
 
 
 def _corner_list(t: Table, key: str) -> tuple[float, ...]:
@@ -539,47 +290,6 @@ def _check_assembled(w: Weight, t: Table) -> Weight:
         raise t.fail("resonance", "a minimum-phase weight (no zero in the right half-plane)",
                      f"<zero at {zeros[np.argmax(zeros.real)]:.3g} rad/s>")
     return Weight(w.name, w.gain, w.sections, w.description, tuple(zeros), tuple(poles))
-
-
-LOOP_AXES = {"drag_free": ("x", "y", "z"), "pitch": ("x",), "roll_yaw": ("y", "z")}
-"""Plant-input axes of each loop: forces (drag-free) or torques about the body axes."""
-
-
-@dataclass(frozen=True)
-class LoopWeights:
-    """The checked weights of one loop (eq. 22 or eq. 28).
-
-    Attributes
-    ----------
-    loop : str
-        ``"drag_free"``, ``"pitch"`` or ``"roll_yaw"``.
-    source : str
-        The weight file.
-    w_d : tuple of Weight
-        Input-disturbance weight per plant-input axis (:data:`LOOP_AXES`).
-    w_n, w_p, w_u : Weight
-        Noise, performance and control weights, the same on every axis.
-    w_pdot : Weight or None
-        The roll/yaw acceleration weight of eq. (28); ``None`` for the other loops.
-    w_s : Weight or None
-        Optional sensitivity weight (table ``[w_s]``): an extra performance output
-        ``z_s = w_s y`` on the measured output, so the noise-to-``z_s`` transfer is
-        ``w_s S_o w_n`` (the mixed-sensitivity term bounding the peak ``|S_o|`` by
-        ``1 / |w_s w_n|``). ``None`` (no table): P is exactly the one without it.
-    """
-
-    loop: str
-    source: str
-    w_d: tuple[Weight, ...]
-    w_n: Weight
-    w_p: Weight
-    w_u: Weight
-    w_pdot: Weight | None = None
-    w_s: Weight | None = None
-
-    @property
-    def axes(self) -> tuple[str, ...]:
-        return LOOP_AXES[self.loop]
 
 
 def load_weights(path: str | Path, mission, row_norms: Sequence[float], *,

@@ -1,0 +1,110 @@
+"""Provenance of a design: the digest of its input files, and which of them changed since.
+
+``provenance.input_files`` maps each input file (POSIX path relative to the repository root) to
+the sha256 of the bytes the loaders parsed; ``provenance.inputs_sha256`` is the digest of that
+listing (:func:`~.files.listing_sha256`, the ``sha256sum`` format). A design whose recorded
+files differ from the ones on disk is stale (:func:`stale_inputs`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+from ..errors import ArtifactError
+from .files import listing_sha256
+
+__all__ = ["inputs_sha256", "stale_inputs", "file_sha256"]
+
+
+def file_sha256(path: Path) -> str:
+    """sha256 (hex) of a file's bytes, read in chunks."""
+    h = hashlib.sha256()
+    with path.open("rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 16), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _relative(path: str | Path, root: Path) -> str:
+    p = Path(path)
+    full = (p if p.is_absolute() else root / p).resolve()
+    try:
+        return full.relative_to(root.resolve()).as_posix()
+    except ValueError:
+        raise ArtifactError(f"{path}: expected a file under {root}, found one outside it") from None
+
+
+def inputs_sha256(paths: Iterable[str | Path], root: str | Path, *,
+                  parsed: Mapping[str, str] | None = None) -> tuple[str, dict[str, str]]:
+    """Digest of the input files of a design, for ``provenance``.
+
+    Parameters
+    ----------
+    paths : iterable of path-like
+        Input files (absolute, or relative to ``root``), e.g. ``weights/mission.toml``.
+    root : path-like
+        Repository root; stored paths are POSIX paths relative to it.
+
+    Returns
+    -------
+    digest : str
+        sha256 (hex) of the manifest ``"<file sha256>  <relative path>\\n"`` sorted by path, the
+        output format of ``sha256sum``: ``cd root && sha256sum FILES | sort -k2 | sha256sum``
+        reproduces it.
+    per_file : dict
+        ``{relative path: file sha256}``, sorted by path (``provenance.input_files``).
+
+    Other Parameters
+    ----------------
+    parsed : mapping, optional
+        ``{resolved path: sha256}`` of the bytes the loaders actually parsed
+        (:func:`mgrs_design.config.recording_reads`). When given, these are used and the files
+        are not read again, so the digest describes exactly what the design was made from.
+    """
+    root = Path(root)
+    per_file: dict[str, str] = {}
+    for p in paths:
+        rel = _relative(p, root)
+        full = root / rel
+        if parsed is not None:
+            sha = parsed.get(str(full.resolve()))
+            if sha is None:
+                raise ArtifactError(f"{full}: expected an input file read by the loaders, "
+                                    "found one that was not parsed")
+            per_file[rel] = sha
+            continue
+        if not full.is_file():
+            raise ArtifactError(f"{full}: expected an existing input file, found none")
+        per_file[rel] = file_sha256(full)
+    if not per_file:
+        raise ArtifactError("inputs_sha256: expected at least one input file, found none")
+    per_file = dict(sorted(per_file.items()))
+    return listing_sha256(per_file), per_file
+
+
+def stale_inputs(design: Any, root: str | Path) -> list[str]:
+    """Input files of ``design`` that changed or disappeared since it was made.
+
+    Parameters
+    ----------
+    design : Design or Mapping
+        A design (or its document) with ``provenance.input_files``.
+    root : path-like
+        Repository root the recorded paths are relative to.
+
+    Returns
+    -------
+    list of str
+        Relative paths whose current sha256 differs from the recorded one, or that are missing,
+        in sorted order; empty when the design is up to date.
+    """
+    prov = design["provenance"] if isinstance(design, Mapping) else design.provenance
+    root = Path(root)
+    stale = []
+    for rel, sha in sorted(prov["input_files"].items()):
+        full = root / rel
+        if not full.is_file() or file_sha256(full) != sha:
+            stale.append(rel)
+    return stale
