@@ -17,6 +17,7 @@ from mgrs_design.artifact import (SCHEMA_NAME, JsonController, canonical_json, i
 from mgrs_design.errors import ArtifactError
 from mgrs_design.project import DESIGN_COMMAND
 from mgrs_design.mission import load_mission
+from helpers import fresh_process_output
 from test_artifact_fixtures import ROOT, synthetic_doc
 
 
@@ -63,13 +64,18 @@ def test_round_trip_is_bit_exact(written, pitch_doc, mission):
 
 
 def test_same_document_gives_byte_identical_files(tmp_path, pitch_doc):
-    """Determinism: the same inputs give the same bytes, from numpy arrays or plain lists."""
-    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    """The same document gives the same bytes whether it holds numpy arrays or plain lists,
+    and another interpreter (another ``PYTHONHASHSEED``) writes the same bytes for it."""
+    a, b, c = tmp_path / "a.json", tmp_path / "b.json", tmp_path / "c.json"
     write_design(a, pitch_doc)
     write_design(b, json.loads(a.read_text()))
     assert a.read_bytes() == b.read_bytes()
-    write_design(a, pitch_doc)
-    assert a.read_bytes() == b.read_bytes()
+    fresh_process_output(
+        "from mgrs_design.artifact import write_design; from mgrs_design.mission import "
+        "load_mission; from test_artifact_fixtures import ROOT, synthetic_doc; "
+        "m = load_mission(ROOT / 'weights' / 'mission.toml'); "
+        f"write_design({str(c)!r}, synthetic_doc('pitch', 0, mission=m))")
+    assert c.read_bytes() == a.read_bytes()
 
 
 def test_canonical_text_key_order_repr_floats_newline(pitch_doc):

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from helpers import fresh_process_output
 from mgrs_design.cli import main
 from mgrs_design.models import drag_free_plant, pitch_plant, roll_yaw_plant
 
@@ -50,10 +51,13 @@ def test_cli_plant_json_matches_plant(capsys, mission, which):
     assert np.all(np.diff(np.abs(poles)) >= 0)
 
 
-def test_cli_plant_json_is_deterministic(capsys):
-    _, first = _run_json(capsys, "roll-yaw")
-    _, second = _run_json(capsys, "roll-yaw")
-    assert first == second
+def test_cli_plant_json_is_the_same_in_a_fresh_process(capsys):
+    """Same inputs, same bytes: ``plant roll-yaw --json`` in another interpreter (another
+    ``PYTHONHASHSEED``) prints exactly what this process prints."""
+    _, here = _run_json(capsys, "roll-yaw")
+    there = fresh_process_output("import sys; from mgrs_design.cli import main; "
+                                 "sys.exit(main(['plant', 'roll-yaw', '--json']))")
+    assert there == here.strip()
 
 
 @pytest.mark.parametrize("which", sorted(BUILDERS))

@@ -8,6 +8,7 @@ Each header is compiled with ``gcc -std=c99 -Wall -Wextra -Werror -pedantic`` in
 
 from __future__ import annotations
 
+import hashlib
 import shutil
 import subprocess
 
@@ -20,6 +21,7 @@ from mgrs_design.artifact import (CController, JsonController, build_shared_libr
 from mgrs_design.artifact.c_header import GCC_FLAGS
 from mgrs_design.errors import ArtifactError
 from mgrs_design.project import DESIGN_COMMAND
+from helpers import fresh_process_output
 from test_artifact_fixtures import ROOT, SIZES, synthetic_doc
 
 LOOPS = tuple(SIZES)
@@ -166,10 +168,15 @@ def test_all_headers_in_one_translation_unit_standalone_driver(built, tmp_path, 
         col += nu
 
 
-def test_header_has_the_exact_api_and_is_deterministic(built):
+def test_header_has_the_exact_api_and_is_the_same_in_a_fresh_process(built):
     d, h, _ = built["roll_yaw"]
     text = h.read_text()
-    assert text == header_text(d) == header_text(d)
+    assert text == header_text(d)
+    # another interpreter (another PYTHONHASHSEED) generates the same bytes from the same JSON
+    there = fresh_process_output(
+        "import hashlib; from mgrs_design.artifact import header_text, read_design; "
+        f"print(hashlib.sha256(header_text(read_design({str(d.path)!r})).encode()).hexdigest())")
+    assert there == hashlib.sha256(text.encode()).hexdigest()
     for line in ("typedef struct { mgrs_real x[MGRS_ROLL_YAW_NX]; } mgrs_roll_yaw_state;",
                  "static inline void mgrs_roll_yaw_reset(mgrs_roll_yaw_state *s)",
                  "static inline void mgrs_roll_yaw_step(mgrs_roll_yaw_state *s, "
