@@ -31,7 +31,7 @@ import numpy as np
 from ..errors import ArtifactError
 
 __all__ = ["canonical_json", "canonical_text", "normalize", "atomic_write_text",
-           "atomic_write_texts", "write_new_file", "fsync_dir", "listing_sha256",
+           "atomic_write_texts", "read_file_bytes", "write_new_file", "fsync_dir", "listing_sha256",
            "signals_held"]
 
 
@@ -104,6 +104,30 @@ def canonical_json(doc: Mapping) -> str:
 def canonical_text(plain: Any) -> str:
     """The canonical text of a document already made of plain JSON types (:func:`normalize`)."""
     return _dump(plain, 0, "") + "\n"
+
+
+# -- reading files -------------------------------------------------------------------------------
+def read_file_bytes(path: str | Path, what: str, *, missing: str = "") -> bytes:
+    """The bytes of ``path``, or one-line :class:`ArtifactError` naming the file.
+
+    Parameters
+    ----------
+    path : path-like
+    what : str
+        What the file should be, e.g. ``"a design file"`` (used in every message).
+    missing : str
+        Appended to the message for a missing file, e.g. ``"; run mgrs-design design all"``.
+    """
+    path = Path(path)
+    try:
+        return path.read_bytes()
+    except FileNotFoundError:
+        raise ArtifactError(f"{path}: expected {what}, found none{missing}") from None
+    except IsADirectoryError:
+        raise ArtifactError(f"{path}: <file>: expected {what}, found a directory") from None
+    except OSError as exc:
+        raise ArtifactError(f"{path}: <file>: expected {what} that can be read, found "
+                            f"<{exc.strerror or exc}>") from None
 
 
 # -- writing files -------------------------------------------------------------------------------

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import ArtifactError
 from ..project import DESIGN_COMMAND
-from .files import atomic_write_text, canonical_text, normalize
+from .files import atomic_write_text, canonical_text, normalize, read_file_bytes
 from .validation import validate_document
 
 __all__ = ["Realization", "Design", "write_design", "read_design", "design_from_bytes"]
@@ -202,17 +202,7 @@ def read_design(path: str | Path, *, mission: Any = None) -> Design:
         NaN, wrong shape, dt disagreeing with the mission file, ...).
     """
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise ArtifactError(f"{path}: expected a design file, found none; run "
-                            f"{DESIGN_COMMAND}") from None
-    except IsADirectoryError:
-        raise ArtifactError(f"{path}: <file>: expected a design file, found a directory") \
-            from None
-    except OSError as exc:
-        raise ArtifactError(f"{path}: <file>: expected a readable design file, found "
-                            f"<{exc.strerror or exc}>") from None
+    data = read_file_bytes(path, "a design file", missing=f"; run {DESIGN_COMMAND}")
     return design_from_bytes(data, path, mission=mission)
 
 

@@ -35,7 +35,7 @@ from typing import Iterable, Mapping
 
 from ..errors import ArtifactError
 from ..project import DESIGN_COMMAND
-from .files import fsync_dir, listing_sha256, signals_held
+from .files import fsync_dir, listing_sha256, read_file_bytes, signals_held
 from .files import write_new_file as _write_file
 
 __all__ = ["MANIFEST_NAME", "SET_SCHEMA", "commit_set", "read_set", "load_manifest", "recover", "set_digest",
@@ -252,15 +252,12 @@ def scratch_dir(target: str | Path) -> Path:
 
 # -- reading a set -------------------------------------------------------------------------------
 def load_manifest(target: Path) -> dict:
+    """The parsed and digest-checked manifest of the output set ``target``:
+    ``{"schema", "files": {name: sha256}, "set_sha256"}``; :class:`ArtifactError` (one line)
+    when it is missing, malformed or its set digest does not match its listing."""
     mpath = target / MANIFEST_NAME
-    try:
-        raw = mpath.read_bytes()
-    except FileNotFoundError:
-        raise ArtifactError(f"{mpath}: expected the manifest of the output set, found none "
-                            f"(an incomplete or hand-assembled set); run {DESIGN_COMMAND}") from None
-    except OSError as exc:
-        raise ArtifactError(f"{mpath}: <file>: expected a readable manifest, found "
-                            f"<{exc.strerror or exc}>") from None
+    raw = read_file_bytes(mpath, "the manifest of the output set",
+                          missing=f" (an incomplete or hand-assembled set); run {DESIGN_COMMAND}")
     head = f"# {SET_SCHEMA} set_sha256 "
     try:
         lines = raw.decode("ascii").splitlines()
@@ -316,17 +313,8 @@ def read_set(target: str | Path, names: Iterable[str]) -> dict[str, bytes]:
         if want is None:
             raise ArtifactError(f"{path}: expected a member of the output set listed in "
                                 f"{MANIFEST_NAME}, found none; run {DESIGN_COMMAND}")
-        try:
-            raw = path.read_bytes()
-        except FileNotFoundError:
-            raise ArtifactError(f"{path}: expected the file listed in {MANIFEST_NAME}, found "
-                                f"none; run {DESIGN_COMMAND}") from None
-        except IsADirectoryError:
-            raise ArtifactError(f"{path}: <file>: expected a file listed in {MANIFEST_NAME}, "
-                                "found a directory") from None
-        except OSError as exc:
-            raise ArtifactError(f"{path}: <file>: expected a readable file, found "
-                                f"<{exc.strerror or exc}>") from None
+        raw = read_file_bytes(path, f"the file listed in {MANIFEST_NAME}",
+                              missing=f"; run {DESIGN_COMMAND}")
         got = hashlib.sha256(raw).hexdigest()
         if got != want:
             raise ArtifactError(f"{path}: expected sha256 {want[:16]}... recorded in "

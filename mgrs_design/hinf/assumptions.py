@@ -190,6 +190,16 @@ def _weakest_mode(A, M, modes, side, hautus_tol):
     return best
 
 
+def _refuse_a1(A, M, stuck, side, thr, hautus_tol, *, pair, seen, axis_hint, unstable_hint):
+    """Raise the A1 :class:`AssumptionError` for the weakest of the ``stuck`` modes."""
+    mode = _weakest_mode(A, M, list(stuck), side, hautus_tol)
+    on_axis = abs(mode.real) <= thr
+    where = "mode on the imaginary axis" if on_axis else "unstable mode"
+    hint = f"{axis_hint}; {_WEIGHT_REMEDY}" if on_axis else f"remedy: {unstable_hint}"
+    raise AssumptionError("A1", f"{pair}: the {where} at {_fmt(mode)} {seen} (fixed-mode "
+                          f"test); {hint}")
+
+
 def check_assumptions(A, B1, B2, C1, C2, *, m2: int, p2: int,
                       axis_tol: float = axis_tol_default,
                       hautus_tol: float = hautus_tol_default) -> dict:
@@ -220,29 +230,18 @@ def check_assumptions(A, B1, B2, C1, C2, *, m2: int, p2: int,
     thr = axis_tol * _scale(A)
     margin, stuck = stabilizability_margin(A, B2, axis_tol=axis_tol)
     if stuck.size:
-        mode = _weakest_mode(A, B2, list(stuck) or list(np.linalg.eigvals(A)), "right",
-                             hautus_tol)
-        on_axis = abs(mode.real) <= thr
-        where = "mode on the imaginary axis" if on_axis else "unstable mode"
-        hint = ("a weight driven only by w is like this; " + _WEIGHT_REMEDY
-                if on_axis else "remedy: make sure an actuator reaches this mode (check "
-                "the control input matrix B2)")
-        raise AssumptionError(
-            "A1", f"(A, B2) is not stabilizable: the {where} at {_fmt(mode)} cannot be "
-            f"moved by the controls u (fixed-mode test); {hint}")
+        _refuse_a1(A, B2, stuck, "right", thr, hautus_tol, pair="(A, B2) is not stabilizable",
+                   seen="cannot be moved by the controls u", axis_hint="a weight driven only "
+                   "by w is like this", unstable_hint="make sure an actuator reaches this mode "
+                   "(check the control input matrix B2)")
     out["a1_stabilizability_margin"] = margin
     margin, stuck = stabilizability_margin(A.T, C2.T, axis_tol=axis_tol)
     if stuck.size:
-        mode = _weakest_mode(A, C2, list(stuck) or list(np.linalg.eigvals(A)), "below",
-                             hautus_tol)
-        on_axis = abs(mode.real) <= thr
-        where = "mode on the imaginary axis" if on_axis else "unstable mode"
-        hint = ("a weight on a performance output is like this; " + _WEIGHT_REMEDY
-                if on_axis else "remedy: measure this mode (check the measurement matrix "
-                "C2), or remove the unstable state if it is a modelling artefact")
-        raise AssumptionError(
-            "A1", f"(C2, A) is not detectable: the {where} at {_fmt(mode)} is not seen "
-            f"by the measurements y (fixed-mode test); {hint}")
+        _refuse_a1(A, C2, stuck, "below", thr, hautus_tol, pair="(C2, A) is not detectable",
+                   seen="is not seen by the measurements y", axis_hint="a weight on a "
+                   "performance output is like this", unstable_hint="measure this mode (check "
+                   "the measurement matrix C2), or remove the unstable state if it is a "
+                   "modelling artefact")
     out["a1_detectability_margin"] = margin
     # A3: zeros of (A, B2, C1, D12) = unobservable modes of (A - B2 C12, C11)
     p1, m1 = C1.shape[0], B1.shape[1]

@@ -63,6 +63,21 @@ def _pow2(x):
     return np.exp2(np.round(np.log2(x)))
 
 
+def _prescaled_svd(M, axis: int, rank_tol: float, zero_msg, rank_msg):
+    """Power-of-two pre-scaling of the columns (``axis=0``) or rows (``axis=1``) of ``M`` to
+    unit norm, then the full SVD of the scaled matrix; A2 refused when a column/row is zero
+    (``zero_msg(index)``) or the smallest singular value is below ``rank_tol`` times the
+    largest (``rank_msg(ratio)``). Returns ``(scale, U, sv, Vt)``."""
+    norms = np.linalg.norm(M, axis=axis)
+    if np.any(norms == 0.0):
+        raise AssumptionError("A2", zero_msg(int(np.argmin(norms))))
+    d = 1.0 / _pow2(norms)
+    U, sv, Vt = np.linalg.svd(M * d if axis == 0 else d[:, None] * M, full_matrices=True)
+    if sv.size and sv[-1] <= rank_tol * sv[0]:
+        raise AssumptionError("A2", rank_msg(sv[-1] / sv[0]))
+    return d, U, sv, Vt
+
+
 def normalize(A, B1, B2, C1, C2, D11, D12, D21, D22, *, rank_tol: float = rank_tol_default,
               balance: bool = True) -> Normalized:
     """Map a generalized plant to the normal form used by the Riccati formulas.
@@ -97,37 +112,25 @@ def normalize(A, B1, B2, C1, C2, D11, D12, D21, D22, *, rank_tol: float = rank_t
             "A2", f"D21 is {p2}x{m1}: fewer exogenous inputs than measurements, so it cannot "
             "have full row rank; remedy: add a measurement-noise input for every measurement")
     # -- u: unit-column pre-scaling, then SVD ---------------------------------------------
-    cu = np.linalg.norm(D12, axis=0)
-    if np.any(cu == 0.0):
-        k = int(np.argmin(cu))
-        raise AssumptionError(
-            "A2", f"D12 has rank < {m2}: control input {k} does not reach any performance "
-            "output directly (no control penalty); remedy: add a control weight W_u on every "
-            "control input so that D12 has full column rank")
-    du = 1.0 / _pow2(cu)
-    U, sv, Vt = np.linalg.svd(D12 * du, full_matrices=True)
-    if sv.size and sv[-1] <= rank_tol * sv[0]:
-        raise AssumptionError(
-            "A2", f"D12 has rank < {m2} (relative singular value {sv[-1] / sv[0]:.2e} below "
-            f"rank_tol={rank_tol:g}): some combination of controls is not penalized; remedy: "
-            "add a control weight W_u on every control input so that D12 has full column rank")
+    du, U, sv, Vt = _prescaled_svd(
+        D12, 0, rank_tol,
+        lambda k: f"D12 has rank < {m2}: control input {k} does not reach any performance "
+        "output directly (no control penalty); remedy: add a control weight W_u on every "
+        "control input so that D12 has full column rank",
+        lambda r: f"D12 has rank < {m2} (relative singular value {r:.2e} below "
+        f"rank_tol={rank_tol:g}): some combination of controls is not penalized; remedy: "
+        "add a control weight W_u on every control input so that D12 has full column rank")
     Tu = (du[:, None] * Vt.T) / sv[None, :]
     Qz = np.hstack([U[:, m2:], U[:, :m2]])  # z_n = Qz.T z puts the D12 range last
     # -- y: unit-row pre-scaling, then SVD -------------------------------------------------
-    ry = np.linalg.norm(D21, axis=1)
-    if np.any(ry == 0.0):
-        k = int(np.argmin(ry))
-        raise AssumptionError(
-            "A2", f"D21 has rank < {p2}: measurement {k} carries no direct exogenous input "
-            "(no measurement noise); remedy: add a sensor-noise weight on every measurement so "
-            "that D21 has full row rank")
-    dy = 1.0 / _pow2(ry)
-    U2, sv2, Vt2 = np.linalg.svd(dy[:, None] * D21, full_matrices=True)
-    if sv2.size and sv2[-1] <= rank_tol * sv2[0]:
-        raise AssumptionError(
-            "A2", f"D21 has rank < {p2} (relative singular value {sv2[-1] / sv2[0]:.2e} below "
-            f"rank_tol={rank_tol:g}): some combination of measurements is noise-free; remedy: "
-            "add a sensor-noise weight on every measurement so that D21 has full row rank")
+    dy, U2, sv2, Vt2 = _prescaled_svd(
+        D21, 1, rank_tol,
+        lambda k: f"D21 has rank < {p2}: measurement {k} carries no direct exogenous input "
+        "(no measurement noise); remedy: add a sensor-noise weight on every measurement so "
+        "that D21 has full row rank",
+        lambda r: f"D21 has rank < {p2} (relative singular value {r:.2e} below "
+        f"rank_tol={rank_tol:g}): some combination of measurements is noise-free; remedy: "
+        "add a sensor-noise weight on every measurement so that D21 has full row rank")
     Ty = (U2.T / sv2[:, None]) * dy[None, :]
     V2 = Vt2.T
     Qw = np.hstack([V2[:, p2:], V2[:, :p2]])  # w = Qw w_n puts the D21 range last
