@@ -58,7 +58,7 @@ from .errors import ArtifactError, InputError  # noqa: E402
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
-COMMANDS = ("init", "plant", "allocate", "design", "check", "mc", "simulate", "figures")
+COMMANDS = ("init", "plant", "allocate", "design", "check", "mc", "simulate", "figures", "budget")
 """Command modules, in the order ``--help`` lists them."""
 
 

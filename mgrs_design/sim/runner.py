@@ -122,6 +122,10 @@ class SimOptions:
         Logarithmic frequency bins per decade of the gates' ASD estimator.
     welch_segments : int
         Welch segments over the (settled) record; Sec. 7 uses three with 50 % overlap.
+    quantize : bool
+        Quantize the commanded force and torque and each thrust at the mission's resolutions
+        (the truth). False only to isolate the other sources in the noise budget
+        (:mod:`.budget`), where quantization is a source of its own.
     """
 
     hours: float = 8.0
@@ -132,6 +136,7 @@ class SimOptions:
     check_every: int = 1000
     logbins_per_decade: int = 10
     welch_segments: int = 3
+    quantize: bool = True
 
     def __post_init__(self):
         if not self.hours > 0:
@@ -327,7 +332,7 @@ def simulate(mission, truth, controllers: dict[str, LoopController], config_matr
     wrench = np.zeros(6)
     diverged = ""
     quiet = np.errstate(over="ignore", invalid="ignore")   # divergence is checked explicitly
-    rint = np.rint
+    rint = np.rint if opt.quantize else (lambda v: v)
     try:
         quiet.__enter__()
         for k0 in range(0, n_df, opt.check_every):

@@ -1,0 +1,118 @@
+"""``mgrs-design budget [--hours H] [--seed S] [--json] [--root DIR] [--out DIR]``: the noise
+budget of the drag-free loop (docs/validation.md, "Noise budget").
+
+Projects every source (thruster noise, quantization, DOSS noise, attitude through delta f_eq,
+f_dp, drag, SRP through the eclipses, ERP, magnetic torque) through the closed loop in the
+frequency domain from the artifacts and the truth spectra, measures the same split in the
+simulation with the sources switched on one at a time, and writes ``budget.json`` and one
+figure per axis (``budget_x.png`` ...) to ``<root>/build/budget`` (or ``--out``).
+
+Exit status: 0 when projection and simulation agree within 3 dB in every compared bin of the
+band, 1 when they do not, 2 with one line for a bad input or artifact.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from ._argtypes import seed, sim_hours
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "budget", help="noise budget: each source's share of r_c and the residual acceleration",
+        description=__doc__.split("\n\n")[1] if __doc__ else None)
+    p.add_argument("--hours", type=sim_hours, default=1.0,
+                   help="simulated time of each run in hours (default 1)")
+    p.add_argument("--seed", type=seed, default=0, help="noise seed, an integer >= 0 (default 0)")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.add_argument("--root", default=None,
+                   help="project folder (default: the nearest parent holding weights/mission.toml)")
+    p.add_argument("--out", default=None, help="output folder (default <root>/build/budget)")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.set_defaults(func=run)
+
+
+def _line(msg: str) -> None:
+    sys.stderr.write(f"budget: {msg}\n")
+    sys.stderr.flush()
+
+
+def run(args) -> int:
+    import numpy as np
+
+    from ..artifact.outputset import commit_set, scratch_dir
+    from ..errors import InputError
+    from ..mission import load_mission
+    from ..project import Project, find_root
+    from ..sim.artifacts import _allocator, load_controllers
+    from ..sim.budget import BudgetEstimator, run_budget
+    from ..sim.runner import true_configuration
+    from ..sim.truth_config import load_truth
+
+    root = find_root(args.root)
+    proj = Project(root)
+    mission = load_mission(proj.mission_file)
+    seg = BudgetEstimator.segment_s
+    if args.hours * 3600.0 * (1 - 0.125) < 2 * seg:
+        raise InputError("argument", "--hours", f"at least {2 * seg / 3600 / 0.875:.3g} h "
+                         f"(two {seg:g} s Welch segments after the settling)", args.hours)
+    truth = load_truth(proj.weights_dir / "truth.toml")
+    ctrls = load_controllers(proj.designs_dir, mission, kind="json", root=root)
+    est = BudgetEstimator(1.0 / ctrls["drag_free"].dt)
+    cfg, alloc, geom = _allocator(mission, proj.thrusters_file, 0.1)
+    A_true = true_configuration(geom.positions, geom.plumes, geom.center_of_mass_m, truth,
+                                np.random.default_rng([args.seed, 1]))
+
+    def progress(done, total, src):
+        _line(f"run {done}/{total} ({src}) done")
+    report = run_budget(mission, truth, ctrls, cfg.matrix, A_true, alloc, hours=args.hours,
+                        seed=args.seed, estimator=est, progress=progress)
+    out = Path(args.out) if args.out else proj.build_dir / "budget"
+    files: dict[str, str | bytes] = {"budget.json": json.dumps(report, indent=2) + "\n"}
+    if not args.no_figures:
+        import shutil
+
+        from ..sim.budget_plots import write_budget_figures
+        scratch = scratch_dir(out)
+        try:
+            for p in write_budget_figures(report, scratch):
+                files[p.name] = p.read_bytes()
+        finally:
+            shutil.rmtree(scratch, ignore_errors=True)
+    commit_set(out, files)
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print(budget_text(report, out))
+    return 0 if report["agreed"] else 1
+
+
+def budget_text(report: dict, out) -> str:
+    """The in-band maxima per source and output, projected vs simulated, and the agreement."""
+    est = report["estimator"]
+    lines = [f"noise budget, {est['hours']:g} h per run, seed {est['seed']}; estimator: "
+             f"{est['name']}, {est['segment_s']:g} s segments, {est['per_decade']} bins/decade",
+             f"in-band maxima [x, y, z], projected / simulated:"]
+    units = {"rc": ("r_c", 1e9, "nm/rtHz"), "residual": ("residual", 1e15, "fm/s^2/rtHz")}
+    for s in report["sources"] + ["total"]:
+        parts = []
+        for key, (lab, scale, unit) in units.items():
+            v = report["total_in_band_max"][key] if s == "total" else report["in_band_max"][s][key]
+            pr = ", ".join(f"{x * scale:.3g}" for x in v["projected"])
+            me = ", ".join(f"{x * scale:.3g}" for x in v["measured"])
+            parts.append(f"{lab} [{pr}] / [{me}] {unit}")
+        lines.append(f"  {s:16s} " + "; ".join(parts))
+    worst = max(((v["max_db"], s, k, v["frequency_hz"]) for s in report["sources"]
+                 for k, v in report["agreement"][s].items() if v["max_db"] is not None),
+                default=None)
+    if worst is not None:
+        lines.append(f"largest disagreement {worst[0]:.2f} dB ({worst[1]}, {worst[2]}, at "
+                     f"{worst[3]:.3g} Hz); limit {report['agreement_limit_db']:g} dB, "
+                     f"false-failure probability {report['false_fail_probability']:.2g}")
+    lines.append(("AGREED" if report["agreed"] else "DISAGREED") + f"; files in {out}")
+    return "\n".join(lines)
