@@ -445,7 +445,7 @@ def closed_loop_lft(loop: str, mission, weights, space: ParameterSpace, K, *,
     Kss = ct.ss(K.A, K.B, K.C, K.D, inputs=nm["y"], outputs=nm["u"], name="K")
     b = loop_blocks(loop, mission, weights)
     names = b["names"]
-    syss = [G, Kss] + b["W_d"] + b["W_n"] + b["W_p"] + b["W_u"]
+    syss = [G, Kss] + b["W_d"] + b["W_n"] + b["W_p"] + b["W_u"] + b["W_s"]
     if b["W_pdot"]:
         wp = [ct.ss(w.A, w.B, w.C, w.D, inputs=[f"{ni}"], outputs=list(w.output_labels),
                     name=w.name) for w, ni in zip(b["W_pdot"], nm["yd2"])]
@@ -474,7 +474,7 @@ def perturbed_closed_loop(loop: str, mission, weights, space: ParameterSpace, K,
     Kss = ct.ss(K.A, K.B, K.C, K.D, inputs=nm["y"], outputs=nm["u"], name="K")
     b = loop_blocks(loop, mission, weights)
     names = b["names"]
-    syss = [G, Kss] + b["W_d"] + b["W_n"] + b["W_p"] + b["W_u"]
+    syss = [G, Kss] + b["W_d"] + b["W_n"] + b["W_p"] + b["W_u"] + b["W_s"]
     if b["W_pdot"]:
         syss += [ct.ss(w.A, w.B, w.C, w.D, inputs=[ni], outputs=list(w.output_labels),
                        name=w.name) for w, ni in zip(b["W_pdot"], nm["yd2"])]
