@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -12,11 +13,10 @@ from helpers import ROOT
 from mgrs_design.cli import main
 
 
-
 def _run(tmp: Path, name: str, *extra: str) -> tuple[int, Path]:
     out = tmp / name
-    rc = main(["mc", "--samples", "24", "--seed", "3", "--out", str(out),
-               "--figures", str(out / "figures"), *extra])
+    rc = main(["mc", "--samples", "6", "--seed", "3", "--out", str(out), "--root", str(ROOT),
+               *extra])
     return rc, out
 
 
@@ -26,29 +26,58 @@ def _files(out: Path) -> dict[str, bytes]:
 
 
 def test_mc_jobs_1_and_2_give_byte_identical_files(tmp_path, capsys):
-    rc1, out1 = _run(tmp_path, "j1", "--jobs", "1")
-    rc2, out2 = _run(tmp_path, "j2", "--jobs", "2")
+    rc1, out1 = _run(tmp_path, "j1", "--jobs", "1", "--no-certificate")
+    rc2, out2 = _run(tmp_path, "j2", "--jobs", "2", "--no-certificate")
     capsys.readouterr()
     assert rc1 == rc2
     f1, f2 = _files(out1), _files(out2)
-    assert set(f1) == {"samples.csv", "summary.json", "SHA256SUMS", "figures/mc_histogram.png",
-                       "figures/mc_scatter.png"}
+    assert set(f1) == {"samples.csv", "summary.json", "SHA256SUMS", "mc_drag_free.png"}
     assert f1 == f2
     s = json.loads(f1["summary.json"])
-    for key in ("samples", "seed", "stable", "max_hinf", "quantiles", "worst_case", "ranges"):
+    for key in ("samples", "seed", "stable", "max_hinf", "quantiles", "worst_case", "ranges",
+                "loop", "requirements_met", "margins"):
         assert key in s
-    assert s["samples"] == 24 and s["seed"] == 3
+    assert s["samples"] == 6 and s["seed"] == 3 and s["loop"] == "drag_free"
     rows = f1["samples.csv"].decode().strip().splitlines()
-    assert len(rows) == 25
-    hinf = np.array([float(r.split(",")[12]) for r in rows[1:]])
+    head = rows[0].split(",")
+    assert len(rows) == 7
+    col = {n: i for i, n in enumerate(head)}
+    hinf = np.array([float(r.split(",")[col["hinf"]]) for r in rows[1:]])
+    meets = np.array([int(r.split(",")[col["meets"]]) for r in rows[1:]])
+    alpha = np.array([float(r.split(",")[col["disk_alpha"]]) for r in rows[1:]])
     assert s["max_hinf"] == hinf.max()
+    assert s["requirements_met"] == meets.mean()
+    assert s["margins"]["min_disk_alpha"] == alpha.min()
+    assert set(s["worst_case"]["parameters"]) == set(s["ranges"])
     assert rc1 == (0 if s["passed"] else 1)
 
 
-def test_mc_json_flag_prints_the_summary(tmp_path, capsys):
-    rc, out = _run(tmp_path, "js", "--json", "--no-figures")
+def test_mc_json_for_one_loop_has_the_certificate(tmp_path, capsys):
+    rc, out = _run(tmp_path, "js", "--json", "--no-figures", "--loop", "pitch")
     printed = json.loads(capsys.readouterr().out)
     assert printed == json.loads((out / "summary.json").read_text())
+    c = printed["certificate"]
+    assert set(c) >= {"method", "robust_stability", "robust_performance", "max_box_scale"}
+    assert c["max_box_scale"] == pytest.approx(1.0 / c["peak_mu_rs"])
+    assert printed["loop"] == "pitch"
+    ok = printed["requirements_met"] == 1.0 and c["robust_stability"] and c["robust_performance"]
+    assert rc == (0 if ok else 1)
+
+
+def test_mc_loop_all_json_nests_the_loops(tmp_path, capsys):
+    rc, out = _run(tmp_path, "all", "--json", "--no-figures", "--no-certificate", "--loop",
+                   "all", "--samples", "2")
+    doc = json.loads(capsys.readouterr().out)
+    assert set(doc) == {"loops"} and set(doc["loops"]) == {"drag_free", "pitch", "roll_yaw"}
+    for loop, s in doc["loops"].items():
+        assert s["loop"] == loop and s["samples"] == 2
+        assert s == json.loads((out / loop / "summary.json").read_text())
+
+
+def test_mc_figures_option_is_gone(capsys):
+    rc = main(["mc", "--figures", "docs/figures"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "--figures" in err[0]
 
 
 @pytest.mark.parametrize("count", ["0", "-4", "ten"])
@@ -59,18 +88,34 @@ def test_mc_bad_sample_count_exits_2_with_one_line(count, capsys):
     assert len(err) == 1 and "--samples" in err[0] and count in err[0]
 
 
-def test_mc_inverted_ranges_in_mission_file_exit_2_with_one_line(tmp_path, capsys):
-    bad = tmp_path / "mission.toml"
-    text = (ROOT / "weights" / "mission.toml").read_text()
-    assert "stiffness_s2 = [0.5e-6, 1.5e-6]" in text
-    bad.write_text(text.replace("stiffness_s2 = [0.5e-6, 1.5e-6]",
-                                "stiffness_s2 = [1.5e-6, 0.5e-6]"))
-    rc = main(["mc", "--samples", "5", "--mission", str(bad), "--no-figures",
-               "--out", str(tmp_path / "o")])
+def test_mc_bad_uncertainty_table_exits_2_with_one_line(tmp_path, capsys):
+    root = tmp_path / "proj"
+    shutil.copytree(ROOT / "weights", root / "weights")
+    shutil.copytree(ROOT / "designs", root / "designs", ignore=shutil.ignore_patterns("mc"))
+    m = root / "weights" / "mission.toml"
+    text = m.read_text()
+    assert "thruster_scale = [0.95, 1.05]" in text
+    m.write_text(text.replace("thruster_scale = [0.95, 1.05]", "thruster_scale = [1.05, 0.95]",
+                              1))
+    rc = main(["mc", "--samples", "2", "--root", str(root), "--no-figures"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2
-    assert len(err) == 1 and "stiffness_s2" in err[0] and str(bad) in err[0]
-    assert not (tmp_path / "o").exists()
+    assert len(err) == 1 and "thruster_scale" in err[0] and "mission.toml" in err[0]
+    assert not (root / "build").exists()
+
+
+def test_mc_default_output_is_under_the_project_build_folder(tmp_path, capsys, monkeypatch):
+    root = tmp_path / "proj"
+    shutil.copytree(ROOT / "weights", root / "weights")
+    shutil.copytree(ROOT / "designs", root / "designs", ignore=shutil.ignore_patterns("mc"))
+    (root / "sub").mkdir()
+    monkeypatch.chdir(root / "sub")
+    rc = main(["mc", "--samples", "2", "--no-certificate"])
+    capsys.readouterr()
+    assert rc in (0, 1)
+    assert (root / "build" / "mc" / "drag_free" / "summary.json").exists()
+    assert (root / "build" / "mc" / "drag_free" / "mc_drag_free.png").exists()
+    assert not (root / "docs").exists() and not (root / "sub" / "build").exists()
 
 
 def test_mc_dask_without_scheduler_exits_2(capsys):
@@ -82,11 +127,11 @@ def test_mc_dask_without_scheduler_exits_2(capsys):
 def test_mc_dask_local_cluster_matches_local_run(tmp_path, capsys):
     """Scale-out: the same seed through a Dask LocalCluster on loopback gives the same files."""
     distributed = pytest.importorskip("distributed")
-    rc1, out1 = _run(tmp_path, "local", "--no-figures")
+    rc1, out1 = _run(tmp_path, "local", "--no-figures", "--no-certificate")
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp",
                                   host="127.0.0.1", dashboard_address=None) as cluster:
-        rc2, out2 = _run(tmp_path, "dask", "--no-figures", "--executor", "dask",
-                         "--scheduler", cluster.scheduler_address)
+        rc2, out2 = _run(tmp_path, "dask", "--no-figures", "--no-certificate", "--executor",
+                         "dask", "--scheduler", cluster.scheduler_address)
     capsys.readouterr()
     assert rc1 == rc2
     assert _files(out1) == _files(out2)
@@ -95,6 +140,7 @@ def test_mc_dask_local_cluster_matches_local_run(tmp_path, capsys):
 def test_mc_unreachable_scheduler_exits_2(capsys):
     pytest.importorskip("distributed")
     rc = main(["mc", "--samples", "5", "--executor", "dask", "--scheduler",
-               "tcp://127.0.0.1:9", "--no-figures", "--out", "/nonexistent/never"])
+               "tcp://127.0.0.1:9", "--no-figures", "--no-certificate", "--out",
+               "/nonexistent/never"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "--scheduler" in err[0]

@@ -8,8 +8,9 @@ import control as ct
 import numpy as np
 import pytest
 
-from mgrs_design.robust.loop_robustness import certify, delay_margin
-from mgrs_design.robust.mu import Block, _certified_beta, mu_upper, pad_structure
+from mgrs_design.robust.loop_robustness import certify, certify_complex, delay_margin
+from mgrs_design.robust.mu import (Block, _certified_beta, mu_upper, mu_upper_diagonal,
+                                  pad_structure)
 from mgrs_design.robust.perturbed import ClosedLoopLft
 
 
@@ -133,3 +134,29 @@ def test_delay_margin_of_an_integrator_loop_is_analytic():
     L = ct.ss(ct.tf([k], [1.0, 0.0]))
     dm = delay_margin(L, np.geomspace(1e-2, 1e2, 4001))
     assert dm == pytest.approx(math.pi / (2 * k), rel=1e-4)
+
+
+def test_diagonal_complex_bound_is_exact_for_two_scalar_blocks_packard_doyle_1993():
+    """Two 1x1 complex blocks (2 S + F <= 3): inf_D sigma(D M D^-1) equals mu; the cvxpy
+    D-scaled bound (checked against dkpy above) is the reference."""
+    rng = np.random.default_rng(11)
+    for _ in range(3):
+        M = rng.standard_normal((2, 2)) + 1j * rng.standard_normal((2, 2))
+        ref = mu_upper(M, [Block("complex", 1, 1), Block("complex", 1, 1)], rtol=1e-6).upper
+        ours, _ = mu_upper_diagonal(M, [0, 1], [0, 1])
+        assert ours == pytest.approx(ref, rel=1e-3)
+        assert ours <= np.linalg.norm(M, 2) * (1 + 1e-12)
+
+
+def test_complex_certificate_refuses_a_box_that_contains_an_unstable_point():
+    """The cheap complex-mu certificate: refuses the box scaled past a known unstable vertex,
+    and on the unscaled box never certifies beyond the true instability scale."""
+    s_star = _instability_scale()
+    big, A_of = _toy_loop(1.2 * s_star)
+    assert any(np.max(np.linalg.eigvals(A_of(d)).real) > 0 for d in ([1, 1], [1, -1], [1, 0]))
+    cert = certify_complex(big, OMEGA, performance=False)
+    assert cert.nominal_stable and not cert.robust_stability and cert.max_box_scale < 1.0
+    small, _ = _toy_loop(1.0)
+    ok = certify_complex(small, OMEGA, performance=True)
+    assert ok.max_box_scale <= s_star * (1 + 1e-3)   # sound: never beyond a real instability
+    assert ok.peak_mu_rp >= ok.peak_mu_rs

@@ -1,167 +1,197 @@
-"""``mgrs-design mc``: Monte Carlo robustness of the drag-free loop (Sec. 6.2), batched.
+"""``mgrs-design mc``: Monte Carlo robustness of a loop over the mission file's uncertainty model.
 
-Samples omega = omega_bar + delta, omega_dot and diag K uniformly in the mission file's
-``[monte_carlo]`` box, closes the nominal design ``designs/drag_free.json`` around every
-perturbed plant of eq. (21) and certifies stability and ||N||inf (eq. 23) for each sample.
-Writes ``<out>/samples.csv`` (one row per sample) and ``<out>/summary.json``, and the figures
-``mc_histogram.png`` and ``mc_scatter.png`` in ``--figures``. ``--search`` adds the worst-case
-search (corners, then bounded local optimization), ``--lmi`` the common-quadratic-Lyapunov
-certificate attempt with bisection on the box fraction.
+Samples the ``[uncertainty]`` box of the loop (``weights/mission.toml``) uniformly and seeded,
+closes the committed, verified design around every perturbed plant and reports per sample
+closed-loop stability, the certified ||N||inf, the in-band performance index, the balanced
+multivariable disk margin at the plant input and the delay margin against the ``[margins]``
+requirements; then a certificate over the whole box (a complex-mu upper bound on a refined
+frequency grid). Writes ``samples.csv``, ``summary.json`` and ``mc_<loop>.png`` under
+``--out`` (default ``<root>/build/mc/<loop>``).
 
-Exit status: 0 every sample stable with ||N||inf < 1, 1 otherwise, 2 bad input.
+Exit status: 0 every sample meets every requirement and the certificate holds, 1 otherwise,
+2 bad input.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 
 from ..errors import InputError
 from ._argtypes import mc_samples, positive_int, relative_tolerance, seed
 
-__all__ = ["register", "run", "DEFAULT_OUT"]
+__all__ = ["register", "run", "DEFAULT_OUT", "LOOP_CHOICES"]
 
-DEFAULT_OUT = Path("designs") / "mc"
-"""Default output directory (ignored by git)."""
+DEFAULT_OUT = Path("build") / "mc"
+"""Default output directory under the project root (ignored by git)."""
 
+LOOP_CHOICES = {"drag-free": ("drag_free",), "pitch": ("pitch",), "roll-yaw": ("roll_yaw",),
+                "all": ("drag_free", "pitch", "roll_yaw")}
 
 _JOBS = positive_int(1024, "local worker processes")
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("mc", help="Monte Carlo robustness of the drag-free loop "
-                              "(Sec. 6.2)", description=" ".join(__doc__.split("\n\n")[1].split()))
-    p.add_argument("--loop", default="drag-free", choices=["drag-free"],
-                   help="loop to analyse (only the drag-free plant has uncertain parameters)")
+    p = subparsers.add_parser("mc", help="Monte Carlo robustness over the uncertainty model",
+                              description=" ".join(__doc__.split("\n\n")[1].split()))
+    p.add_argument("--loop", default="drag-free", choices=list(LOOP_CHOICES),
+                   help="loop to analyse (default drag-free)")
     p.add_argument("--samples", type=mc_samples, default=10000,
-                   help="number of samples (default 10000; at most 2**21, a memory bound)")
+                   help="number of samples per loop (default 10000)")
     p.add_argument("--seed", type=seed, default=0, help="seed of numpy.random.default_rng (default 0)")
     p.add_argument("--jobs", type=_JOBS, default=1, help="local worker processes (default 1)")
     p.add_argument("--executor", default="local", choices=["local", "dask"],
                    help="local processes or a Dask distributed cluster")
     p.add_argument("--scheduler", default=None,
                    help="Dask scheduler address, e.g. tcp://127.0.0.1:8786 (with --executor dask)")
-    p.add_argument("--out", default=None, help=f"output directory (default {DEFAULT_OUT})")
-    p.add_argument("--figures", default=None,
-                   help="figure directory (default docs/figures under --root)")
+    p.add_argument("--out", default=None,
+                   help=f"output directory (default <root>/{DEFAULT_OUT}); one sub-folder per loop")
     p.add_argument("--no-figures", action="store_true", help="do not draw the figures")
-    p.add_argument("--root", default=".", help="repository root holding weights/ and designs/ (default: the current "
-                        "directory)")
-    p.add_argument("--mission", default=None,
-                   help="mission file (default weights/mission.toml under --root)")
+    p.add_argument("--no-certificate", action="store_true",
+                   help="skip the mu certificate (then only the samples decide the exit status)")
+    p.add_argument("--root", default=None, help="project folder (default: the nearest parent "
+                   "of the current directory holding weights/mission.toml)")
     p.add_argument("--rtol", type=relative_tolerance, default=1e-4,
-                   help="relative width of each certified bracket (default 1e-4)")
-    p.add_argument("--search", action="store_true", help="also run the worst-case search")
-    p.add_argument("--lmi", action="store_true",
-                   help="also attempt the common quadratic Lyapunov certificate")
+                   help="relative width of each certified ||N||inf bracket (default 1e-4)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
 
 
-def _int_arg(text, name, minimum):
-    try:
-        value = int(str(text))
-    except ValueError:
-        raise InputError("argument", name, "an integer", text) from None
-    if value < minimum:
-        what = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
-        raise InputError("argument", name, what, value)
-    return value
+def _stage(msg: str) -> None:
+    """One line per stage on stderr when it is not a terminal (logs), nothing otherwise."""
+    if not sys.stderr.isatty():
+        print(f"mc: {msg}", file=sys.stderr, flush=True)
 
 
-def _float_arg(text, name):
+def _loop_mc(loop, mission, uncertainty, weights, design, samples_n, seed_, rtol):
+    from ..artifact.io import loop_dt
+    from ..interconnect import signal_names
+    from ..robust.loop_mc import LoopMc, Requirements, default_omega, draw_deltas
+    from ..robust.loop_robustness import LoopModel
+    from ..robust.perturbed import closed_loop_lft, physical_lft
+    from ..robust.uncertainty import parameter_space
+
+    space = parameter_space(loop, mission, uncertainty)
+    K = design.K.abcd()
+    closed = closed_loop_lft(loop, mission, weights, space, K)
+    model = LoopModel(loop, closed, physical_lft(loop, mission, space), K)
+    names = signal_names(loop, sensitivity=weights.w_s is not None)
+    req = Requirements(1.0, float(mission.margins.disk_input_alpha),
+                       float(mission.margins.delay_margin_samples) * loop_dt(mission, loop))
+    return LoopMc(model, draw_deltas(len(space.names), samples_n, seed_), default_omega(model),
+                  tuple(mission.requirements.band_hz), tuple(range(len(names["measurement"]))),
+                  tuple(names["performance"]), weights.w_p.magnitude, req, rtol)
+
+
+def _check_scheduler(address: str) -> None:
     try:
-        value = float(str(text))
-    except ValueError:
-        raise InputError("argument", name, "a number", text) from None
-    if not (value > 0 and value < 1):
-        raise InputError("argument", name, "a relative tolerance in (0, 1)", value)
-    return value
+        from distributed import Client
+    except ImportError:  # pragma: no cover - dask is a dev dependency
+        raise InputError("argument", "--executor", "dask[distributed] installed for "
+                         "--executor dask", "dask") from None
+    try:
+        Client(address, timeout="3s", set_as_default=False).close()
+    except OSError as exc:
+        raise InputError("argument", "--scheduler", "a reachable Dask scheduler address",
+                         f"<{address}: {exc}>") from None
 
 
 def run(args) -> int:
-    samples_n = _int_arg(args.samples, "--samples", 1)
-    seed = _int_arg(args.seed, "--seed", 0)
-    jobs = _int_arg(args.jobs, "--jobs", 1)
-    rtol = _float_arg(args.rtol, "--rtol")
     if args.executor == "dask" and not args.scheduler:
         raise InputError("argument", "--scheduler", "a Dask scheduler address with "
                          "--executor dask", None)
+    if args.executor == "dask":
+        _check_scheduler(args.scheduler)       # before any work: a wrong address is one line
+    import numpy as np
 
     from ..artifact.designset import load_design_set
     from ..artifact.io import canonical_json
     from ..artifact.outputset import commit_set
-    from ..mission import load_mission
-    from ..robust.executors import run_chunks, single_thread_blas
-    from ..robust import (box_from_mission, draw_samples, family_from_design, results_csv,
-                          summarize)
-    from ..shaping import load_weights
-    from ..thrusters import configuration_matrix, load_geometry, row_l1_norms
+    from ..design import load_inputs
+    from ..project import find_root
+    from ..robust.executors import map_chunks
+    from ..robust.loop_mc import evaluate_samples, metrics_csv, summarize_loop
+    from ..robust.loop_robustness import certify_complex, frequency_grid
+    from ..robust.uncertainty import load_uncertainty
 
-    root = Path(args.root)
-    mission_path = Path(args.mission) if args.mission else root / "weights" / "mission.toml"
-    mission = load_mission(mission_path)
-    box = box_from_mission(mission)          # refuses inverted ranges (InputError)
-    row_norms = row_l1_norms(configuration_matrix(load_geometry(root / "weights" /
-                                                                "thrusters.toml")))
-    weights = load_weights(root / "weights" / "drag_free.toml", mission, row_norms,
-                           loop="drag_free")
+    root = find_root(args.root)
+    mission_path = root / "weights" / "mission.toml"
+    uncertainty = load_uncertainty(mission_path)        # a bad table: InputError, exit 2
+    loops = LOOP_CHOICES[args.loop]
+    inputs = {loop: load_inputs(loop, root) for loop in loops}
+    mission = inputs[loops[0]].mission
     # the same verification as simulate: manifest, content digests, staleness, sampling, header
-    design = load_design_set(root / "designs", mission, root, loops=("drag_free",))["drag_free"]
-    family = family_from_design(design, mission, weights)
-    samples = draw_samples(box, samples_n, seed)
-    results = run_chunks(family, samples, executor=args.executor, jobs=jobs,
-                         scheduler=args.scheduler, options={"rtol": rtol})
-    summary = {"loop": "drag_free", "design_gamma": float(design.gamma),
-               "design_inputs_sha256": design.inputs_sha256}
-    summary.update(summarize(samples, results, seed=seed, box=box, rtol=rtol))
-    if args.search or args.lmi:
-        with single_thread_blas():
-            if args.search:
-                from ..robust.worstcase import worst_case_search
+    designs = load_design_set(root / "designs", mission, root, loops=loops)
+    base = Path(args.out) if args.out else root / DEFAULT_OUT
+    out_all = {}
+    passed = True
+    for loop in loops:
+        design = designs[loop]
+        mc = _loop_mc(loop, mission, uncertainty, inputs[loop].weights, design, args.samples,
+                      args.seed, args.rtol)
+        _stage(f"{loop}: {args.samples} samples over {len(mc.model.closed.coords.space.names)} "
+               f"parameters ({mc.model.closed.n_delta} LFT channels)")
+        parts = map_chunks(evaluate_samples, mc, args.samples, executor=args.executor,
+                           jobs=args.jobs, scheduler=args.scheduler)
+        metrics = np.concatenate(parts)
+        summary = {"loop": loop, "design_gamma": float(design.gamma),
+                   "design_inputs_sha256": design.inputs_sha256}
+        summary.update(summarize_loop(mc, metrics, seed=args.seed))
+        _stage(f"{loop}: {summary['requirements_met']:.4f} of the samples meet every requirement")
+        if args.no_certificate:
+            summary["certificate"] = None
+        else:
+            cert = certify_complex(mc.model.closed, frequency_grid(mc.model))
+            summary["certificate"] = cert.as_dict()
+            _stage(f"{loop}: certificate peak mu_RS {cert.peak_mu_rs:.4g}, "
+                   f"mu_RP {cert.peak_mu_rp:.4g}")
+        ok = summary["requirements_met"] == 1.0 and (
+            summary["certificate"] is None or (summary["certificate"]["robust_stability"]
+                                               and summary["certificate"]["robust_performance"]))
+        summary["passed"] = bool(ok)
+        passed = passed and ok
+        out = base if (args.out and len(loops) == 1) else base / loop
+        files = {"samples.csv": metrics_csv(mc, metrics), "summary.json": canonical_json(summary)}
+        commit_set(out, files)
+        if not args.no_figures:
+            from ..robust.plots import loop_figure
 
-                summary["search"] = worst_case_search(family, box, samples=samples,
-                                                      sample_hinf=results.hinf,
-                                                      rtol=rtol).as_dict()
-            if args.lmi:
-                from ..robust.lmi import certify_fraction
-
-                summary["lmi"] = certify_fraction(family, box).as_dict()
-    out = Path(args.out) if args.out else root / DEFAULT_OUT
-    commit_set(out, {"samples.csv": results_csv(samples, results),   # one set: both or none
-                     "summary.json": canonical_json(summary)})
-    if not args.no_figures:
-        from ..robust.plots import histogram_figure, scatter_figure
-
-        figs = Path(args.figures) if args.figures else root / "docs" / "figures"
-        title = f"drag-free Monte Carlo: {samples_n} samples, seed {seed}"
-        histogram_figure(figs / "mc_histogram.png", results.hinf, lower=results.hinf_lower,
-                         nominal=design.gamma, title=title)
-        scatter_figure(figs / "mc_scatter.png", samples.theta, results.hinf,
-                       mission.omega_bar, title=title)
+            loop_figure(out / f"mc_{loop}.png", metrics, requirements=mc.requirements,
+                        title=f"{loop} Monte Carlo over the uncertainty model: {args.samples} "
+                              f"samples, seed {args.seed}")
+        _stage(f"{loop}: wrote {out}")
+        out_all[loop] = summary
+        if not args.json:
+            _print_text(summary, out)
     if args.json:
-        print(json.dumps(summary, indent=2))
-    else:
-        _print_text(summary, out)
-    return 0 if summary["passed"] else 1
+        doc = out_all[loops[0]] if len(loops) == 1 else {"loops": out_all}
+        print(json.dumps(doc, indent=2))
+    return 0 if passed else 1
+
+
+def _fmt(x) -> str:
+    return "n/a" if x is None else (f"{x:.6g}" if isinstance(x, float) and math.isfinite(x)
+                                    else str(x))
 
 
 def _print_text(s: dict, out: Path) -> None:
-    q = s["quantiles"]
-    wc = s["worst_case"]
-    print(f"mc: {s['samples']} samples, seed {s['seed']}: {s['stable']} stable, "
-          f"{s['above_bound']} with ||N||inf >= 1 or unstable")
-    print(f"mc: certified ||N||inf max {s['max_hinf']}, p50 {q['p50']}, p95 {q['p95']}, "
-          f"p99 {q['p99']} (nominal {s['design_gamma']:.6g})")
-    print(f"mc: worst sample #{wc['index']}: omega {wc['omega']}, omega_dot {wc['omega_dot']}, "
-          f"K {wc['stiffness']}, ||N||inf {wc['hinf']}, margin {wc['margin']}")
-    if "search" in s:
-        r = s["search"]
-        print(f"mc: worst-case search: ||N||inf {r['hinf']} at omega {r['omega']}, omega_dot "
-              f"{r['omega_dot']}, K {r['stiffness']}; margin {r['margin']}")
-    if "lmi" in s:
-        r = s["lmi"]
-        print(f"mc: time-varying stability certificate: {r['verdict']}")
-    print(f"mc: wrote {out / 'samples.csv'} and {out / 'summary.json'}")
+    q, wc, m = s["quantiles"], s["worst_case"], s["margins"]
+    loop = s["loop"]
+    print(f"mc {loop}: {s['samples']} samples, seed {s['seed']}: {s['stable']} stable; "
+          f"{s['requirements_met']:.4f} meet every requirement")
+    print(f"mc {loop}: certified ||N||inf max {_fmt(s['max_hinf'])}, p50 {_fmt(q['p50'])}, "
+          f"p95 {_fmt(q['p95'])}, p99 {_fmt(q['p99'])} (nominal {s['design_gamma']:.6g}); "
+          f"min disk alpha {_fmt(m['min_disk_alpha'])} (>= {s['requirements']['disk_alpha_min']}),"
+          f" min delay margin {_fmt(m['min_delay_margin_s'])} s "
+          f"(>= {s['requirements']['delay_margin_min_s']:.4g} s)")
+    params = ", ".join(f"{k} {v:.4g}" for k, v in wc["parameters"].items())
+    print(f"mc {loop}: worst sample #{wc['index']}: ||N||inf {_fmt(wc['hinf'])} at {params}")
+    c = s["certificate"]
+    if c is not None:
+        print(f"mc {loop}: certificate ({c['method']}): robust stability {c['robust_stability']}"
+              f" (peak mu {_fmt(c['peak_mu_rs'])}, max box scale {_fmt(c['max_box_scale'])}), "
+              f"robust performance {c['robust_performance']} (peak mu {_fmt(c['peak_mu_rp'])})")
+    print(f"mc {loop}: wrote {out}")
     sys.stdout.flush()

@@ -19,7 +19,7 @@ from .box import Samples
 from .family import ClosedLoopFamily
 from .montecarlo import SampleResults, evaluate
 
-__all__ = ["run_chunks", "chunk_bounds", "single_thread_blas", "EXECUTORS", "CHUNK_SIZE"]
+__all__ = ["run_chunks", "map_chunks", "chunk_bounds", "single_thread_blas", "EXECUTORS", "CHUNK_SIZE"]
 
 EXECUTORS = ("local", "dask")
 
@@ -163,6 +163,59 @@ def _run_dask(family, samples, bounds, options, scheduler, done):
                 for (a, b) in bounds]
         for k, fut in enumerate(futs):       # in order; the cluster works ahead meanwhile
             done(k, fut.result())
+    finally:
+        if own:
+            client.close()
+
+
+def _map_chunk(fn, shared, a: int, b: int):
+    with single_thread_blas():
+        return fn(shared, a, b)
+
+
+def map_chunks(fn, shared, count: int, *, executor: str = "local", jobs: int = 1,
+               scheduler=None, chunk_size: int = CHUNK_SIZE) -> list:
+    """``[fn(shared, a, b) for (a, b) in chunk_bounds(count, chunk_size)]`` in order, on the same
+    executors as :func:`run_chunks` (``fn`` a module-level function, ``shared`` picklable).
+
+    The chunks do not depend on ``jobs``, so the results do not either."""
+    if executor not in EXECUTORS:
+        raise ValueError(f"executor: expected one of {list(EXECUTORS)}, found {executor!r}")
+    bounds = chunk_bounds(count, chunk_size)
+    if executor == "local" and jobs == 1:
+        return [_map_chunk(fn, shared, a, b) for (a, b) in bounds]
+    if executor == "local":
+        import concurrent.futures as cf
+        import multiprocessing as mp
+
+        pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"),
+                                      initializer=_ignore_sigint)
+        try:
+            futs = [pool.submit(_map_chunk, fn, shared, a, b) for (a, b) in bounds]
+            out = [f.result() for f in futs]
+        except BaseException:
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
+        pool.shutdown(wait=True)
+        return out
+    try:
+        from distributed import Client
+    except ImportError:  # pragma: no cover - dask is a dev dependency
+        raise InputError("argument", "--executor", "dask[distributed] installed for "
+                         "--executor dask", "dask") from None
+    own = not hasattr(scheduler, "submit")
+    if own:
+        try:
+            client = Client(scheduler, timeout="3s", set_as_default=False)
+        except OSError as exc:
+            raise InputError("argument", "--scheduler", "a reachable Dask scheduler address",
+                             f"<{scheduler}: {exc}>") from None
+    else:
+        client = scheduler
+    try:
+        sh = client.scatter(shared, broadcast=True)
+        futs = [client.submit(_map_chunk, fn, sh, a, b, pure=False) for (a, b) in bounds]
+        return [f.result() for f in futs]
     finally:
         if own:
             client.close()

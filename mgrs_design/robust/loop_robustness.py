@@ -24,15 +24,16 @@ from typing import Callable
 import control as ct
 import numpy as np
 import scipy.optimize as so
+from threadpoolctl import threadpool_limits
 
 from ..hinf.norm import linf_norm
 from .lft import structure_order
-from .mu import Block, mu_upper
+from .mu import Block, mu_upper, mu_upper_diagonal
 from .perturbed import ClosedLoopLft, PhysicalLft
 
 __all__ = [
     "LoopModel", "SampleMetrics", "sample_metrics", "WorstCase", "worst_case", "Certificate",
-    "certify", "frequency_grid", "delay_margin",
+    "certify", "certify_complex", "frequency_grid", "delay_margin", "METHOD_COMPLEX",
 ]
 
 
@@ -265,5 +266,86 @@ def certify(closed: ClosedLoopLft, omega, *, performance: bool = True, rtol: flo
     peak_rs = float(np.max(mu_rs)) if nominal else math.inf
     peak_rp = float(np.max(mu_rp)) if (nominal and performance) else math.inf
     return Certificate(METHOD, nominal, nominal and peak_rs < 1.0, peak_rp < 1.0,
+                       (1.0 / peak_rs) if peak_rs > 0 else math.inf, peak_rs, peak_rp, w,
+                       mu_rs, mu_rp)
+
+
+METHOD_COMPLEX = ("complex-mu upper bound, diagonal D scalings (each repeated real scalar "
+                  "treated as independent complex scalars), frequency grid refined at the peak")
+
+
+def _local_refinement(w: np.ndarray, mu: np.ndarray, peaks: int, points: int) -> np.ndarray:
+    """``points`` log-spaced frequencies between the neighbours of the ``peaks`` highest local
+    maxima of ``mu`` on the (sorted) grid ``w``."""
+    order = np.argsort(w)
+    w, mu = w[order], mu[order]
+    interior = [i for i in range(w.size) if (i == 0 or mu[i] >= mu[i - 1])
+                and (i == w.size - 1 or mu[i] >= mu[i + 1])]
+    interior.sort(key=lambda i: -mu[i])
+    new = []
+    for i in interior[:peaks]:
+        a = w[max(i - 1, 0)]
+        b = w[min(i + 1, w.size - 1)]
+        a = a if a > 0 else b / 10.0
+        if b > a:
+            new.append(np.geomspace(a, b, points + 2)[1:-1])
+    return np.concatenate(new) if new else np.zeros(0)
+
+
+def certify_complex(closed: ClosedLoopLft, omega, *, performance: bool = True,
+                    peaks: int = 3, refine_points: int = 8, max_iter: int = 200) -> Certificate:
+    """Robust stability and performance of the box by the complex-mu bound of
+    :func:`~.mu.mu_upper_diagonal` (cheap and sound: it bounds the real repeated-scalar mu
+    from above), on ``omega`` and then on ``refine_points`` frequencies around each of the
+    ``peaks`` highest local maxima of the RS and RP bounds. The scalings of each frequency
+    warm-start the next.
+
+    ``max_box_scale = 1 / peak mu_RS`` (the box scaled about its centre by less than this is
+    robustly stable at every analysed frequency). A grid certificate: between grid points it
+    proves nothing by itself (see docs/robustness.md).
+    """
+    r = closed.n_delta
+    A = closed.A
+    n = A.shape[0]
+    nominal = bool(np.max(np.linalg.eigvals(A).real) < 0)
+    rs_groups = np.arange(r)
+    rp_rows = np.concatenate([rs_groups, np.full(closed.n_performance, r)])
+    rp_cols = np.concatenate([rs_groups, np.full(closed.n_exogenous, r)])
+    state = {"rs": None, "rp": None}
+
+    def at(wi):
+        H = closed.C @ np.linalg.solve(1j * wi * np.eye(n) - A, closed.B) + closed.D
+        b_rs, state["rs"] = mu_upper_diagonal(H[:r, :r], rs_groups, rs_groups,
+                                              x0=state["rs"], max_iter=max_iter)
+        b_rp = math.nan
+        if performance:
+            x0 = state["rp"]
+            if x0 is None and state["rs"] is not None:
+                x0 = np.concatenate([state["rs"], [0.0]])
+            b_rp, state["rp"] = mu_upper_diagonal(H, rp_rows, rp_cols, x0=x0,
+                                                  max_iter=max_iter)
+        return b_rs, b_rp
+
+    w = np.asarray(omega, dtype=float)
+    with threadpool_limits(limits=1, user_api="blas"):   # small matrices: 1 thread is faster
+        vals = [at(wi) for wi in w]
+        extra = _local_refinement(w, np.array([v[0] for v in vals]), peaks, refine_points)
+        if performance:
+            extra = np.concatenate([extra, _local_refinement(
+                w, np.array([v[1] for v in vals]), peaks, refine_points)])
+        vals_extra = [at(wi) for wi in extra]
+    mu_rs = np.array([v[0] for v in vals])
+    mu_rp = np.array([v[1] for v in vals])
+    if extra.size:
+        vals = vals_extra
+        w = np.concatenate([w, extra])
+        mu_rs = np.concatenate([mu_rs, [v[0] for v in vals]])
+        mu_rp = np.concatenate([mu_rp, [v[1] for v in vals]])
+        o = np.argsort(w, kind="stable")
+        w, mu_rs, mu_rp = w[o], mu_rs[o], mu_rp[o]
+    peak_rs = float(np.max(mu_rs)) if nominal else math.inf
+    peak_rp = float(np.max(mu_rp)) if (nominal and performance) else math.inf
+    return Certificate(METHOD_COMPLEX, nominal, nominal and peak_rs < 1.0,
+                       bool(performance and peak_rp < 1.0),
                        (1.0 / peak_rs) if peak_rs > 0 else math.inf, peak_rs, peak_rp, w,
                        mu_rs, mu_rp)

@@ -22,6 +22,7 @@ Pure numerics on arrays: no files, no control systems.
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 
@@ -29,7 +30,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
 
-__all__ = ["Block", "MuBound", "mu_upper", "pad_structure", "mu_sweep"]
+__all__ = ["Block", "MuBound", "mu_upper", "pad_structure", "mu_sweep", "mu_upper_diagonal"]
 
 
 @dataclass(frozen=True)
@@ -237,3 +238,56 @@ def mu_upper(M, blocks, *, rtol: float = 1e-4, max_steps: int = 40,
 def mu_sweep(responses, blocks, **kw) -> np.ndarray:
     """Upper bounds of mu at each frequency of ``responses`` (shape (F, n, n))."""
     return np.array([mu_upper(Mf, blocks, **kw).upper for Mf in responses])
+
+
+def mu_upper_diagonal(M, row_groups, col_groups, *, x0=None, max_iter: int = 200,
+                      log_bound: float = 30.0) -> tuple[float, np.ndarray]:
+    """Complex-mu upper bound with diagonal scalings: ``min_x sigma_max(e^{X_r} M e^{-X_c})``.
+
+    Row ``i`` of ``M`` (an output ``z_i``) and column ``j`` (an input ``w_j``) carry the scaling
+    of their group, ``e^{x[row_groups[i]]}`` and ``e^{x[col_groups[j]]}``: every group is one
+    uncertainty block ``w_g = Delta_g z_g`` (a scalar or a full complex block, any shape), and
+    ``e^{x_g}`` commutes with it. So *any* ``x`` gives an upper bound of mu for the structure
+    of *independent complex* blocks, which contains every structure that repeats a scalar over
+    several channels or restricts it to be real: the value is an upper bound of the real,
+    repeated-scalar mu too (looser than :func:`mu_upper`, which has the full D and the G
+    scalings, and far cheaper: one SVD per step, no SDP).
+
+    The minimization is L-BFGS-B with the analytic gradient ``sigma (|u_g|^2 - |v_g|^2)``
+    (``u, v`` the top singular vectors), at most ``max_iter`` iterations, ``|x| <= log_bound``;
+    the bound returned is ``sigma_max`` recomputed at the best ``x`` (never the optimizer's
+    number).
+
+    Returns
+    -------
+    bound : float
+    x : ndarray
+        The log scalings (a warm start for the next frequency).
+    """
+    import scipy.optimize as so
+
+    M = np.asarray(M, dtype=complex)
+    rg = np.asarray(row_groups, dtype=int)
+    cg = np.asarray(col_groups, dtype=int)
+    ng = int(max(rg.max(initial=-1), cg.max(initial=-1))) + 1
+    x = np.zeros(ng) if x0 is None else np.clip(np.asarray(x0, dtype=float), -log_bound,
+                                                log_bound)
+    best = [math.inf, x.copy()]
+
+    def f(x):
+        Ms = np.exp(x[rg])[:, None] * M * np.exp(-x[cg])[None, :]
+        U, s, Vh = np.linalg.svd(Ms)
+        if s[0] < best[0]:
+            best[0], best[1] = float(s[0]), x.copy()
+        u2 = np.abs(U[:, 0]) ** 2
+        v2 = np.abs(Vh[0]) ** 2
+        g = s[0] * (np.bincount(rg, u2, ng) - np.bincount(cg, v2, ng))
+        return float(s[0]), g
+
+    if M.size == 0:
+        return 0.0, x
+    so.minimize(f, x, jac=True, method="L-BFGS-B", bounds=[(-log_bound, log_bound)] * ng,
+                options={"maxiter": max_iter})
+    xb = best[1]
+    Ms = np.exp(xb[rg])[:, None] * M * np.exp(-xb[cg])[None, :]
+    return float(np.linalg.norm(Ms, 2)), xb
