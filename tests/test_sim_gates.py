@@ -90,6 +90,13 @@ def test_sec7_halved_drag_free_gain_fails_rc_gate(capsys, tmp_path, mission, nom
     d["C"] = [[0.5 * v for v in row] for row in d["C"]]
     d["D"] = [[0.5 * v for v in row] for row in d["D"]]
     write_design(p, doc, mission=mission)
+    # the set stays consistent: header regenerated from the new JSON, manifest resealed
+    from mgrs_design.artifact import read_design, write_header
+    from mgrs_design.artifact.outputset import MANIFEST_NAME, manifest_text
+    write_header(bad / "drag_free.h", read_design(p))
+    files = {q.name: q.read_bytes() for q in sorted(bad.iterdir())
+             if q.is_file() and q.suffix in (".json", ".h")}
+    (bad / MANIFEST_NAME).write_text(manifest_text(files))
     code, s = _simulate(capsys, tmp_path, "--designs", str(bad))
     assert code == 1 and s["gates"]["rc_asd"]["passed"] is False
     assert "rc_asd" in s["failed_gates"]

@@ -60,7 +60,7 @@ def test_wheel_init_design_check_outside_a_checkout(installed):
         assert ours == pytest.approx(ref, rel=1e-9), loop
     out = _run([mg, "simulate", "--hours", "1"], root, env)
     assert out.strip().endswith("PASSED")
-    assert (root / "build" / "sim").is_dir()
+    assert (root / "build" / "simulate").is_dir()
     # design and check already take --root: from another directory
     other = work / "elsewhere"
     other.mkdir()

@@ -1,10 +1,13 @@
-"""``mgrs-design simulate [--hours H] [--seed S] [--controller json|c] [--json] [--designs DIR]
+"""``mgrs-design simulate [--hours H] [--seed S] [--controller json|c] [--json] [--root DIR]
 [--out DIR]``: the closed-loop validation of Sec. 7 on the exported artifacts.
 
 Reads only ``designs/*.json`` (or, with ``--controller c``, the compiled ``designs/*.h`` checked
-against them), runs :mod:`mgrs_design.sim`, writes ``<out>/<kind>/summary.json`` (byte-identical
-for the same inputs and seed), ``timing.json`` (allocator solve times, wall time, real-time
-factor) and the figures ``sim_*.png``. ``--json`` prints the summary merged with the timings.
+against them) of the project folder (``--root DIR``, else the nearest parent holding
+``weights/mission.toml``), runs :mod:`mgrs_design.sim`, writes ``<out>/<kind>/summary.json``
+(byte-identical for the same inputs and seed), ``timing.json`` (allocator solve times, wall
+time, real-time factor) and the figures ``sim_*.png``; ``--out`` defaults to
+``<root>/build/simulate``, never the documentation's figures. ``--json`` prints the summary
+merged with the timings. Progress: a bar on a terminal, else one line per stage on stderr.
 
 Exit status: 0 when every requirement gate passes (r_c ASD, residual acceleration, attitude
 angle and rate ASDs, thrust bounds; see docs/validation.md), 1 when one fails (or the loop
@@ -18,7 +21,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from ..mission import default_mission_path, load_mission
+from ..mission import load_mission
 from ._argtypes import count, seed, sim_hours
 
 __all__ = ["register", "run"]
@@ -43,6 +46,11 @@ def _noise_scale(items) -> dict[str, float]:
     return out
 
 
+def _line(msg: str) -> None:
+    sys.stderr.write(f"simulate: {msg}\n")
+    sys.stderr.flush()
+
+
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "simulate", help="closed-loop validation on the exported artifacts (Sec. 7)",
@@ -53,17 +61,20 @@ def register(subparsers) -> None:
     p.add_argument("--controller", choices=("json", "c"), default="json",
                    help="drive the JSON controllers or the compiled C headers (default json)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
-    p.add_argument("--designs", default="designs", help="artifact folder (default designs)")
-    p.add_argument("--out", default=str(Path("build") / "sim"),
-                   help="output folder; files go to OUT/<controller>/ (default build/sim)")
-    p.add_argument("--mission", default=None, help="mission file (default weights/mission.toml)")
+    p.add_argument("--root", default=None,
+                   help="project folder (default: the nearest parent holding weights/mission.toml)")
+    p.add_argument("--designs", default=None, help="artifact folder (default <root>/designs)")
+    p.add_argument("--out", default=None, help="output folder; files go to OUT/<controller>/ "
+                   "(default <root>/build/simulate)")
+    p.add_argument("--mission", default=None,
+                   help="mission file (default <root>/weights/mission.toml)")
     p.add_argument("--thrusters", default=None,
-                   help="thruster geometry (default weights/thrusters.toml)")
+                   help="thruster geometry (default <root>/weights/thrusters.toml)")
     p.add_argument("--allocation-stride", type=count, default=None,
                    help="kept for old scripts: only 1 (allocation in the loop, every step)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--truth", default=None,
-                   help="the simulator's independent truth (default weights/truth.toml)")
+                   help="the simulator's independent truth (default <root>/weights/truth.toml)")
     p.add_argument("--noise-scale", action="append", default=[], metavar="SOURCE=FACTOR",
                    help="scale one truth noise source's ASD (repeatable): doss, thruster, "
                         "attitude_sensor, direct")
@@ -71,10 +82,18 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    from ..project import Project, find_root
     from ..sim.artifacts import run_from_artifacts, summary_text
     from ..sim.runner import SimOptions
 
-    mission = load_mission(args.mission if args.mission else default_mission_path())
+    root = find_root(args.root)
+    proj = Project(root)
+    mission_path = Path(args.mission) if args.mission else proj.mission_file
+    designs = Path(args.designs) if args.designs else proj.designs_dir
+    out_dir = Path(args.out) if args.out else proj.build_dir / "simulate"
+    thrusters = Path(args.thrusters) if args.thrusters else proj.thrusters_file
+    truth_path = Path(args.truth) if args.truth else proj.weights_dir / "truth.toml"
+    mission = load_mission(mission_path)
     # three Welch segments of half the run each must resolve the band's lowest frequency
     min_hours = 2.0 / mission.requirements.band_hz[0] / 3600.0
     if args.hours < min_hours:
@@ -87,7 +106,6 @@ def run(args) -> int:
             raise InputError("argument", "--allocation-stride", "1 (the allocator runs in the "
                              "loop at every drag-free step)", args.allocation_stride)
     noise_scale = _noise_scale(args.noise_scale)
-    progress = None
     bar = None
     if sys.stderr.isatty():
         from tqdm import tqdm
@@ -97,15 +115,25 @@ def run(args) -> int:
             bar.total = total
             bar.n = done
             bar.refresh()
+    else:
+        marks = [0]
+
+        def progress(done, total):      # one line per stage: each tenth of the run
+            tenth = (10 * done) // max(total, 1)
+            if tenth > marks[0]:
+                marks[0] = tenth
+                _line(f"simulated {done * 100 // max(total, 1)} % ({done} of {total} steps)")
     try:
         summary, timing, _ = run_from_artifacts(
-            mission, designs_dir=args.designs, kind=args.controller, out_dir=args.out,
-            options=SimOptions(**kw), geometry_path=args.thrusters, root=".",
-            figures=not args.no_figures, progress=progress, truth_path=args.truth,
+            mission, designs_dir=designs, kind=args.controller, out_dir=out_dir,
+            options=SimOptions(**kw), geometry_path=thrusters, root=root,
+            figures=not args.no_figures, progress=progress, truth_path=truth_path,
             noise_scale=noise_scale)
     finally:
         if bar is not None:
             bar.close()
+    if bar is None:
+        _line(f"wrote {out_dir / args.controller}")
     if args.json:
         print(json.dumps({**summary, **timing}, indent=2))
     else:
