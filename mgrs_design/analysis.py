@@ -294,13 +294,16 @@ def loop_metrics(G_eff, K, *, Wp, Wd, Wn, band_hz, rate: bool = False, G=None, N
     if freqs_hz is None:
         freqs_hz = frequency_grid(S_o, G, K, Wp, Wd, Wn, extra_hz=tuple(band_hz),
                                   points_per_decade=points_per_decade)
-    evS, evT = FrequencyEvaluator(S_o), FrequencyEvaluator(T_o)
+    # S_o and T_o share the closed-loop (A, B): one solve per grid frequency serves the peaks
+    # and the crossings of both (the values are those of separate evaluators, bit for bit)
+    evS = FrequencyEvaluator(S_o)
+    evT = evS.sibling(T_o)
     psv, psf = peak_gain(evS, freqs_hz, rtol=rtol)
     ptv, ptf = peak_gain(evT, freqs_hz, rtol=rtol)
     out = {
         "stable": stable,
-        "s_bandwidth_hz": finite_or_none(s_bandwidth_hz(S_o, freqs_hz, rtol=rtol)),
-        "t_bandwidth_hz": finite_or_none(t_bandwidth_hz(T_o, freqs_hz, rtol=rtol)),
+        "s_bandwidth_hz": finite_or_none(s_bandwidth_hz(evS, freqs_hz, rtol=rtol)),
+        "t_bandwidth_hz": finite_or_none(t_bandwidth_hz(evT, freqs_hz, rtol=rtol)),
         "lower_bound_hz": finite_or_none(disturbance_lower_bound_hz(Wp, G, Wd, freqs_hz, rtol=rtol)),
         "peak_s": float(psv), "peak_s_hz": finite_or_none(psf),
         "peak_t": float(ptv), "peak_t_hz": finite_or_none(ptf),

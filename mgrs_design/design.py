@@ -370,17 +370,27 @@ def design_loops(loops: Iterable[str], root: str | Path = ".", *, write: bool = 
     Returns
     -------
     list of (DesignResult, document, (json path, header path) or None)
+
+    Notes
+    -----
+    The synthesis runs with BLAS limited to one thread (``threadpoolctl``, scoped to this call,
+    no global state), as every command does, so an in-process design has the command's bytes.
     """
+    from threadpoolctl import threadpool_limits
+
     root = Path(root)
     loops = list(loops)
     inputs = [load_inputs(loop, root) for loop in loops]      # all InputErrors come first
     it = progress(inputs) if progress is not None else inputs
     made = []
-    for inp in it:
-        result = synthesize(inp, **synth_options)
-        doc = artifact_document(result)
-        _prevalidate(doc, root, inp.mission)
-        made.append((result, doc))
+    # one BLAS thread, scoped to the call (the CLI's rule): the same bytes whatever limit the
+    # caller or OPENBLAS_NUM_THREADS sets; the caller's limit is back on return
+    with threadpool_limits(limits=1, user_api="blas"):
+        for inp in it:
+            result = synthesize(inp, **synth_options)
+            doc = artifact_document(result)
+            _prevalidate(doc, root, inp.mission)
+            made.append((result, doc))
     if not write:
         return [(result, doc, None) for result, doc in made]
     return [(result, doc, paths)

@@ -281,15 +281,18 @@ class TuningProject:
         ----------
         loop : {"drag_free", "pitch", "roll_yaw"}
         warm_start : TunedDesign, optional
-            A previous design of the same loop: the gamma search starts from the upper end
-            ``gamma_prev * (1 + warm_margin)`` instead of expanding from the data scale. If no
-            controller reaches that end (the edit made the loop harder), the search is rerun
-            cold; :attr:`TunedDesign.warm` says which happened.
+            A previous design of the same loop: the gamma bisection starts from the bracket
+            ``(gamma_prev / (1 + warm_margin), gamma_prev * (1 + warm_margin))`` instead of
+            expanding from the data scale. The engine tests both ends and widens a wrong one
+            (:func:`mgrs_design.hinf.synthesis.synthesize`, ``bracket``), so the result equals
+            the cold search's within its ``rtol``; :attr:`TunedDesign.warm` says it was used.
         warm_margin : float
-            Relative margin above the previous gamma (default 5 %).
+            Relative half-width of the warm bracket (default 5 %).
         **synth_options
             Passed to :func:`mgrs_design.design.synthesize` (``rtol``, ``backoff``, ...).
         """
+        if not (math.isfinite(warm_margin) and warm_margin > 0):
+            raise InputError("argument", "warm_margin", "a relative margin > 0", warm_margin)
         inp = self.inputs(loop)
         warm = False
         with threadpool_limits(limits=1, user_api="blas"):
@@ -299,7 +302,9 @@ class TuningProject:
                     raise InputError("argument", "warm_start", f"a design of {loop}",
                                      warm_start.loop)
                 try:
-                    result = synthesize(inp, gamma_max=warm_start.gamma * (1.0 + warm_margin),
+                    g = warm_start.gamma
+                    result = synthesize(inp, bracket=(g / (1.0 + warm_margin),
+                                                      g * (1.0 + warm_margin)),
                                         **synth_options)
                     warm = True
                 except ConvergenceError:

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+from mgrs_design.commands._progress import without_progress
 from mgrs_design.artifact import read_design, write_header
 from mgrs_design.artifact.outputset import MANIFEST_NAME, manifest_text
 from mgrs_design.cli import main
@@ -45,7 +46,7 @@ def _run(capsys, *argv):
     rc = main([str(a) for a in argv])
     cap = capsys.readouterr()
     assert "Traceback" not in cap.err
-    return rc, cap.out, cap.err.splitlines()
+    return rc, cap.out, without_progress(cap.err)
 
 
 def _edit(root: Path, loop: str, edit, *, header: bool = False, seal: bool = True) -> None:

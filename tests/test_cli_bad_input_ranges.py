@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from mgrs_design.commands._progress import without_progress
 from mgrs_design.cli import main
 from mgrs_design.commands import _argtypes
 
@@ -181,7 +182,7 @@ def test_brief_sigint_during_design_all_is_exit_130_one_line(root, delay_s):
         pytest.skip("the run ended before the signal")
     assert "Traceback" not in err and "KeyboardInterrupt" not in err
     assert proc.returncode == 130, err
-    lines = err.splitlines()
+    lines = without_progress(err)           # the stage lines before the signal aside
     assert len(lines) == 1 and "interrupted" in lines[0], lines
 
 

@@ -16,16 +16,17 @@ from pathlib import Path
 import pytest
 
 from mgrs_design.cli import COMMANDS, main
+from mgrs_design.commands._progress import without_progress
 
 REPO = Path(__file__).resolve().parents[1]
 
 
 def _run(capsys, *argv):
-    """(exit status, stderr lines) of ``mgrs-design argv``."""
+    """(exit status, stderr lines but the progress stage lines) of ``mgrs-design argv``."""
     rc = main([str(a) for a in argv])
     err = capsys.readouterr().err
     assert "Traceback" not in err
-    return rc, err.splitlines()
+    return rc, without_progress(err)
 
 
 def _one_line(capsys, *argv, status=2):

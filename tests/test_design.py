@@ -220,8 +220,21 @@ def test_design_command_prints_gamma_and_metrics(tmp_path, capsys):
     root = make_root(tmp_path)
     assert main(["design", "pitch", "--root", str(root), "--dry-run"]) == 0
     out = capsys.readouterr().out
-    assert "pitch: gamma = 0." in out and "rate_norm" in out and "s_bandwidth_hz" in out
+    assert "pitch: gamma = 0." in out and "rad/s/rtHz" in out and "S bandwidth" in out
+    assert " mHz" in out and " dB" in out and " deg" in out        # numbers carry units
     assert not (root / "designs").exists()
+
+
+def test_design_json_is_one_machine_readable_object(tmp_path, capsys):
+    import json
+
+    root = make_root(tmp_path)
+    assert main(["design", "pitch", "--root", str(root), "--dry-run", "--json"]) == 0
+    cap = capsys.readouterr()
+    data = json.loads(cap.out)
+    assert set(data) == {"pitch"} and 0 < data["pitch"]["gamma"] < 1
+    assert data["pitch"]["metrics"]["s_bandwidth_hz"] > 0
+    assert "design: [1/1] synthesize pitch" in cap.err       # progress stays on stderr
 
 
 @pytest.mark.parametrize("loop", ["pitch", "roll_yaw"])

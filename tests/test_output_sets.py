@@ -21,6 +21,7 @@ from pathlib import Path
 
 import pytest
 
+from mgrs_design.commands._progress import without_progress
 from mgrs_design.artifact.outputset import (MANIFEST_NAME, commit_set, read_set, recover,
                                             scratch_dir)
 from mgrs_design.errors import ArtifactError
@@ -262,7 +263,7 @@ def _design_sweep(driver, tmp_path, sig, stages):
         state = _set_state(root / "designs")
         assert state in (old, new), (k, seen[-1])
         if sig == signal.SIGINT:
-            assert rc == 130 and len(err.strip().splitlines()) == 1, (k, err)
+            assert rc == 130 and len(without_progress(err.strip())) == 1, (k, err)
             assert "interrupted" in err
         if state == new:          # put the old set back for the next stage
             shutil.rmtree(root / "designs")
@@ -373,7 +374,7 @@ def test_design_all_on_a_full_disk_is_one_line_and_keeps_the_set(tmp_path, capsy
     monkeypatch.setattr(os, "write", disk_fills)
     rc = main(["design", "all", "--root", str(root)])
     monkeypatch.setattr(os, "write", real)
-    err = capsys.readouterr().err.strip().splitlines()
+    err = without_progress(capsys.readouterr().err.strip())     # the stage lines aside
     assert rc == 2 and len(err) == 1, err
     assert err[0] == (f"mgrs-design design: error: {root / 'designs'}: <output set>: expected a "
                       "writable directory with room for the new files, found <No space left on "

@@ -91,7 +91,7 @@ def test_malformed_geometry_exits_2_with_one_line(case, tmp_path, capsys):
     text, key = MALFORMED[case]
     path = tmp_path / f"{case}.toml"
     path.write_text(text)
-    code, out, err = run_cli(capsys, "--geometry", str(path))
+    code, out, err = run_cli(capsys, "--thrusters", str(path))
     assert code == 2
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
@@ -100,7 +100,7 @@ def test_malformed_geometry_exits_2_with_one_line(case, tmp_path, capsys):
 
 
 def test_missing_geometry_file_exits_2(tmp_path, capsys):
-    code, _, err = run_cli(capsys, "--geometry", str(tmp_path / "nope.toml"))
+    code, _, err = run_cli(capsys, "--thrusters", str(tmp_path / "nope.toml"))
     assert code == 2 and "nope.toml" in err and len(err.strip().splitlines()) == 1
 
 
@@ -122,6 +122,18 @@ def test_rank_deficient_layout_exits_2(tmp_path, capsys):
                             "C": ("[0.335, 0.0, 0.1]", plumes, "")})
     path = tmp_path / "flat.toml"
     path.write_text(text)
-    code, _, err = run_cli(capsys, "--geometry", str(path))
+    code, _, err = run_cli(capsys, "--thrusters", str(path))
     assert code == 2 and str(path) in err and "[clusters]" in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_geometry_is_a_deprecated_alias_of_thrusters(tmp_path, capsys):
+    """``--geometry`` (the earlier spelling) still reads the file, with one warning line."""
+    path = tmp_path / "good.toml"
+    path.write_text(render())
+    code, out, err = run_cli(capsys, "--geometry", str(path), "--json", "--samples", "5")
+    assert code == 0, err
+    assert json.loads(out)["vertices_feasible"] == 64
+    assert "--geometry is deprecated; use --thrusters" in err
+    code, _, err = run_cli(capsys, "--geometry", str(path), "--thrusters", str(tmp_path / "x"))
+    assert code == 2 and "--geometry" in err and len(err.strip().splitlines()) == 1

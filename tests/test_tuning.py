@@ -95,10 +95,16 @@ def test_warm_start_gives_the_cold_design(proj, base):
     assert c.as_dict()["gamma"]["b"] == warm.gamma and "S bandwidth [Hz]" in str(c)
 
 
-def test_warm_start_falls_back_to_cold_when_the_edit_makes_the_loop_harder(proj, base):
+def test_warm_start_widens_its_bracket_when_the_edit_makes_the_loop_harder(proj, base):
+    """An edit that moves gamma out of the warm bracket: the engine widens the bracket and
+    gives the cold design's gamma (reference: the cold search on the same edited project)."""
     harder = proj.with_weight("pitch", "w_u", proj.weight("pitch", "w_u").scaled(2.0))
-    d = harder.design("pitch", warm_start=base, warm_margin=0.0)
-    assert d.gamma > base.gamma and not d.warm
+    d = harder.design("pitch", warm_start=base, warm_margin=0.01)
+    assert d.warm and d.gamma > base.gamma * 1.01
+    assert d.result.synthesis.conditioning["bracket_widened"] >= 1
+    assert d.gamma == pytest.approx(harder.design("pitch").gamma, rel=3e-4)
+    with pytest.raises(InputError, match="warm_margin"):
+        harder.design("pitch", warm_start=base, warm_margin=0.0)
 
 
 def test_register_figure_extends_compare(base):
@@ -184,3 +190,35 @@ def test_redesign_runs_with_one_blas_thread_and_restores_the_callers_limit(proj)
     assert 2 in before                                     # the caller's own limit took hold
     assert seen and all(n == 1 for n in seen[0])
     assert after == before
+
+
+def test_in_process_design_loops_under_a_two_thread_caller_has_the_cli_bytes(tmp_path):
+    """Reference: ``mgrs-design design pitch`` in a fresh process with OPENBLAS_NUM_THREADS
+    unset. In this process the caller holds a two-thread BLAS limit; design_loops scopes its
+    own single-thread limit, so the design set's bytes are the command's, and the caller's
+    limit is back afterwards."""
+    import hashlib
+    import os
+    import subprocess
+    import sys
+
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    from mgrs_design.cli import main
+    from mgrs_design.design import design_loops, design_set_files
+
+    root = tmp_path / "m"
+    assert main(["init", str(root)]) == 0
+    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    subprocess.run([sys.executable, "-m", "mgrs_design", "design", "pitch", "--root", str(root)],
+                   check=True, capture_output=True, env=env)
+    cli = {name: (root / "designs" / name).read_bytes() for name in ("pitch.json", "pitch.h")}
+    with threadpool_limits(limits=2, user_api="blas"):
+        before = [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+        [(_, doc, _)] = design_loops(["pitch"], root, write=False)
+        after = [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+    assert 2 in before and after == before
+    files = design_set_files([doc])
+    ours = {name: files[name].encode("utf-8") for name in cli}
+    assert {k: hashlib.sha256(v).hexdigest() for k, v in ours.items()} == \
+        {k: hashlib.sha256(v).hexdigest() for k, v in cli.items()}

@@ -68,16 +68,33 @@ def test_wheel_init_design_check_outside_a_checkout(installed):
     _run([mg, "check", "--root", root], other, env)
 
 
-@pytest.mark.xfail(strict=False, reason="figures and simulate have no --root and resolve "
-                   "designs/ and weights/ from the current directory until every command finds "
-                   "its project folder with mgrs_design.project.find_root")
-def test_wheel_simulate_and_root_from_another_directory(installed):
-    bindir, work, env = installed
+def _designed(bindir, work, env):
     mg = bindir / "mgrs-design"
     root = work / "my-mission"
     if not (root / "designs" / "pitch.json").exists():
         _run([mg, "init", "my-mission"], work, env)
         _run([mg, "design", "all"], root, env)
+    return mg, root
+
+
+def test_wheel_design_plant_allocate_with_root_from_another_directory(installed):
+    """The commands that find their project with find_root: strict."""
+    bindir, work, env = installed
+    mg, root = _designed(bindir, work, env)
+    other = work / "elsewhere-owned"
+    other.mkdir()
+    for argv in (["design", "pitch"], ["plant", "pitch", "--json"],
+                 ["allocate", "--json", "--samples", "20"]):
+        _run([mg, *argv, "--root", root], other, env)
+    assert list(other.iterdir()) == []
+
+
+@pytest.mark.xfail(strict=False, reason="check, figures, simulate and mc resolve designs/, "
+                   "weights/ and their outputs from the current directory until each finds "
+                   "its project folder with mgrs_design.project.find_root")
+def test_wheel_check_figures_simulate_mc_with_root_from_another_directory(installed):
+    bindir, work, env = installed
+    mg, root = _designed(bindir, work, env)
     other = work / "elsewhere2"
     other.mkdir()
     for argv in (["check"], ["figures"], ["simulate", "--hours", "1"],

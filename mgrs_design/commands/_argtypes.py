@@ -152,3 +152,44 @@ def sim_hours(text: str) -> float:
     if not 0 < value <= SIM_MAX_HOURS:
         raise _fail(expected, text)
     return value
+
+
+# -- the path options, one spelling across commands ---------------------------------------------
+
+def add_root_option(parser) -> None:
+    """``--root DIR``: the project folder (:func:`mgrs_design.project.find_root` rules)."""
+    parser.add_argument("--root", default=None, metavar="DIR",
+                        help="project folder holding weights/mission.toml (default: the "
+                             "nearest such folder from the current directory up; create one "
+                             "with mgrs-design init DIR)")
+
+
+def add_out_option(parser, command: str) -> None:
+    """``--out DIR``: where an analysis command writes (default ``<root>/build/<command>``)."""
+    parser.add_argument("--out", default=None, metavar="DIR",
+                        help=f"output folder (default <root>/build/{command})")
+
+
+def add_input_options(parser, *, thrusters: bool = True) -> None:
+    """``--mission FILE`` (and ``--thrusters FILE``): overrides of the project's input files."""
+    parser.add_argument("--mission", default=None, metavar="FILE",
+                        help="mission file (default <root>/weights/mission.toml)")
+    if thrusters:
+        parser.add_argument("--thrusters", default=None, metavar="FILE",
+                            help="thruster geometry (default <root>/weights/thrusters.toml)")
+
+
+def project_of(args):
+    """The :class:`~mgrs_design.project.Project` of a command's ``--root`` (found once)."""
+    from ..project import Project
+
+    return Project.find(getattr(args, "root", None))
+
+
+def input_file(args, key: str, default):
+    """``args.<key>`` when the user gave it (relative to the current directory), else
+    ``default`` (a path inside the project)."""
+    from pathlib import Path
+
+    given = getattr(args, key, None)
+    return Path(given) if given is not None else Path(default)

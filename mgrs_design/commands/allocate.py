@@ -1,8 +1,9 @@
 """``mgrs-design allocate``: configuration matrix, row l1 norms, feasibility and allocation timing.
 
-Reads the thruster geometry (``weights/thrusters.toml``) and the mission file (thrust bounds and
-the force/torque envelope), then prints (or, with ``--json``, writes to stdout as JSON with keys
-``configuration_matrix``, ``row_l1_norms``, ``t_min_N``, ``t_max_N``, ``vertices_total``,
+Reads the project's thruster geometry (``weights/thrusters.toml``, or ``--thrusters FILE``) and
+its mission file (``--mission FILE``: thrust bounds and the force/torque envelope); the project
+is found by the ``--root`` rules of :func:`mgrs_design.project.find_root`. It then prints (or,
+with ``--json``, writes to stdout as JSON with keys ``configuration_matrix``, ``row_l1_norms``, ``t_min_N``, ``t_max_N``, ``vertices_total``,
 ``vertices_feasible``, ``allocation_median_us``):
 
 * the 6 x 9 configuration matrix A and the l1 norm of each row (Sec. 6.1, App. 11.2);
@@ -17,6 +18,7 @@ layout in two views (like the paper's Fig. 17).
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import json
 import os
@@ -25,7 +27,8 @@ import sys
 import numpy as np
 
 from ..errors import InputError
-from ._argtypes import nonnegative_float, positive_int, seed
+from ._argtypes import (add_input_options, add_root_option, input_file, nonnegative_float,
+                        positive_int, project_of, seed)
 
 
 _DESCRIPTION = ("Print the thruster configuration matrix and its row l1 norms (Sec. 6.1, "
@@ -40,9 +43,10 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("allocate", help="thruster configuration, feasibility, allocation",
                               description=_DESCRIPTION)
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--geometry", default=None, help="thruster geometry TOML "
-                   "(default weights/thrusters.toml)")
-    p.add_argument("--mission", default=None, help="mission TOML (default weights/mission.toml)")
+    add_root_option(p)
+    add_input_options(p)
+    # the earlier spelling of --thrusters, kept working but no longer shown
+    p.add_argument("--geometry", dest="geometry", default=None, help=argparse.SUPPRESS)
     p.add_argument("--samples", type=_SAMPLES, default=2000,
                    help="random wrenches for the allocation timing (default 2000)")
     p.add_argument("--seed", type=seed, default=0,
@@ -94,8 +98,18 @@ def _compute(args):
         raise InputError("argument", "--samples", "an integer >= 1", args.samples)
     if not (np.isfinite(args.smoothing) and args.smoothing >= 0):
         raise InputError("argument", "--smoothing", "a number >= 0", args.smoothing)
-    geometry = load_geometry(args.geometry)
-    mission = load_mission(args.mission)
+    if args.geometry is not None:
+        if args.thrusters is not None and args.thrusters != args.geometry:
+            raise InputError("argument", "--geometry", "the same file as --thrusters (it is "
+                             "its deprecated spelling), or only one of them", args.geometry)
+        print("mgrs-design allocate: warning: --geometry is deprecated; use --thrusters",
+              file=sys.stderr)
+        args.thrusters = args.geometry
+    proj = None
+    if args.thrusters is None or args.mission is None:
+        proj = project_of(args)
+    geometry = load_geometry(input_file(args, "thrusters", proj and proj.thrusters_file))
+    mission = load_mission(input_file(args, "mission", proj and proj.mission_file))
     A = configuration_matrix(geometry)
     norms = row_l1_norms(A)
     env = mission.envelope

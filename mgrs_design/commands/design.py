@@ -1,4 +1,4 @@
-"""``mgrs-design design {drag-free,pitch,roll-yaw,all} [--root DIR] [--dry-run]``.
+"""``mgrs-design design {drag-free,pitch,roll-yaw,all} [--root DIR] [--dry-run] [--json]``.
 
 Synthesizes the H-infinity controllers (Sec. 6.2, 6.3), prints gamma and the loop metrics, and
 writes ``designs/<loop>.json`` (schema ``mgrs-design/controller/v1``) and ``designs/<loop>.h``.
@@ -13,6 +13,7 @@ committed atomically (:func:`mgrs_design.artifact.outputset.commit_set`).
 
 from __future__ import annotations
 
+import math
 import sys
 
 from ..errors import AssumptionError, CertificationError, ConvergenceError
@@ -23,41 +24,83 @@ LOOP_CHOICES = {"drag-free": ("drag_free",), "pitch": ("pitch",), "roll-yaw": ("
                 "all": ("drag_free", "pitch", "roll_yaw")}
 """Command-line loop name -> loops designed."""
 
-_SHOWN = ("s_bandwidth_hz", "t_bandwidth_hz", "lower_bound_hz", "rate_norm",
-          "max_inverse_wp_in_band", "discrete_gamma", "discrete_stable", "peak_s", "peak_t",
-          "in_band_index", "in_band_implied_asd", "out_of_band_peak_row", "margin_gain_db",
-          "margin_phase_deg", "margin_delay_s", "margin_disk_input_alpha")
-
-
 def register(subparsers) -> None:
+    from ._argtypes import add_root_option
+
     p = subparsers.add_parser("design", help="synthesize the H-infinity controllers and write "
                               "designs/*.json and designs/*.h",
                               description=__doc__.split("\n\n")[1])
     p.add_argument("loop", choices=tuple(LOOP_CHOICES), help="loop to design, or all")
-    p.add_argument("--root", default=".", help="repository root holding weights/ and designs/ "
-                   "(default: the current directory)")
+    add_root_option(p)
     p.add_argument("--dry-run", action="store_true",
                    help="synthesize and validate, write nothing")
     p.add_argument("--force", action="store_true",
                    help="write the designs even when they fail check's gate (||N||inf >= 1, "
                         "unstable discrete loop); check will then fail")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object (loop -> gamma and metrics) instead of the "
+                        "summary lines; progress stays on stderr")
     p.set_defaults(func=run)
 
 
-def _fmt(v) -> str:
-    if isinstance(v, bool) or v is None:
-        return str(v)
-    if isinstance(v, float):
-        return f"{v:.4g}"
-    return str(v)
+_PREFIXES = ((1.0, ""), (1e-3, "m"), (1e-6, "u"), (1e-9, "n"))
+
+
+def format_hz(f) -> str:
+    """A frequency with an SI prefix and 3 significant digits (``5.13 mHz``); ``-`` if None."""
+    if f is None:
+        return "-"
+    f = float(f)
+    if f == 0 or not math.isfinite(f):
+        return f"{f:g} Hz"
+    for scale, prefix in _PREFIXES:
+        if abs(f) >= scale:
+            return f"{f / scale:.3g} {prefix}Hz"
+    return f"{f / 1e-9:.3g} nHz"
+
+
+def _num(v, digits: int = 3) -> str:
+    return "-" if v is None else f"{float(v):.{digits}g}"
 
 
 def format_summary(doc: dict) -> str:
-    """One line per loop: gamma, peak frequency and the main metrics."""
+    """One line per loop: gamma (4 decimals) and its peak frequency, bandwidths, margins and the
+    in-band figures, each with its unit and 3 significant digits."""
     m = doc["metrics"]
-    parts = [f"{doc['loop']}: gamma = {doc['gamma']:.4f} at {doc['peak_frequency_hz']:.4g} Hz"]
-    parts += [f"{k} = {_fmt(m[k])}" for k in _SHOWN if k in m and m[k] is not None]
+    loop = doc["loop"]
+    parts = [f"{loop}: gamma = {doc['gamma']:.4f} at {format_hz(doc['peak_frequency_hz'])}"]
+
+    def add(label, key, fmt):
+        if m.get(key) is not None:
+            parts.append(f"{label} {fmt(m[key])}")
+
+    add("S bandwidth", "s_bandwidth_hz", format_hz)
+    add("T bandwidth", "t_bandwidth_hz", format_hz)
+    add("lower bound", "lower_bound_hz", format_hz)
+    add("||N_rate||inf", "rate_norm", lambda v: f"{_num(v)} rad/s/rtHz")
+    add("peak |S|", "peak_s", _num)
+    add("peak |T|", "peak_t", _num)
+    add("gain margin", "margin_gain_db", lambda v: f"{float(v):.1f} dB")
+    add("phase margin", "margin_phase_deg", lambda v: f"{float(v):.1f} deg")
+    add("delay margin", "margin_delay_s", lambda v: f"{_num(v)} s")
+    add("disk alpha", "margin_disk_input_alpha", lambda v: f"{float(v):.2f}")
+    add("discrete gamma", "discrete_gamma", lambda v: f"{float(v):.4f}")
+    if m.get("discrete_stable") is not None:
+        parts.append("discrete loop " + ("stable" if m["discrete_stable"] else "UNSTABLE"))
+    add("in-band index", "in_band_index", _num)
+    unit = "m/rtHz" if loop == "drag_free" else "rad/rtHz"
+    add("implied ASD in band", "in_band_implied_asd", lambda v: f"{_num(v, 2)} {unit}")
     return ", ".join(parts)
+
+
+def summary_json(made) -> str:
+    """``--json``: ``{loop: {"gamma", "peak_frequency_hz", "metrics"}}`` (numbers unrounded)."""
+    import json
+
+    return json.dumps({doc["loop"]: {"gamma": doc["gamma"],
+                                     "peak_frequency_hz": doc["peak_frequency_hz"],
+                                     "metrics": doc["metrics"]} for _, doc, _ in made},
+                      indent=2, sort_keys=True)
 
 
 def _gate(made, root) -> list[str]:
@@ -83,25 +126,29 @@ def _gate(made, root) -> list[str]:
 
 def run(args) -> int:
     from ..design import design_loops, write_design_set
+    from ._argtypes import project_of
+    from ._progress import Progress
 
+    root = project_of(args).root
     loops = LOOP_CHOICES[args.loop]
-    progress = None
-    if sys.stderr.isatty():
-        from tqdm import tqdm
-
-        def progress(items):
-            return tqdm(items, desc="design", unit="loop", file=sys.stderr)
-    try:
-        made = design_loops(loops, args.root, write=False, progress=progress)
-    except AssumptionError as exc:  # the weights violate an H-infinity assumption
-        print(f"mgrs-design design: error: {exc}; nothing was written", file=sys.stderr)
-        return 2
-    except (CertificationError, ConvergenceError) as exc:
-        print(f"mgrs-design design: failed: {exc}; nothing was written", file=sys.stderr)
-        return 1
-    fails = _gate(made, args.root)
-    for _, doc, _ in made:
-        print(format_summary(doc))
+    with Progress("design", total=len(loops), unit="loop") as prog:
+        def progress(inputs):
+            return prog.iterate(inputs, name=lambda inp: f"synthesize {inp.loop}")
+        try:
+            made = design_loops(loops, root, write=False, progress=progress)
+        except AssumptionError as exc:  # the weights violate an H-infinity assumption
+            print(f"mgrs-design design: error: {exc}; nothing was written", file=sys.stderr)
+            return 2
+        except (CertificationError, ConvergenceError) as exc:
+            print(f"mgrs-design design: failed: {exc}; nothing was written", file=sys.stderr)
+            return 1
+        prog.stage("check's gate", advance=False)
+        fails = _gate(made, root)
+    if getattr(args, "json", False):
+        print(summary_json(made))
+    else:
+        for _, doc, _ in made:
+            print(format_summary(doc))
     if fails:
         for line in fails:
             print(f"mgrs-design design: FAIL: {line}", file=sys.stderr)
@@ -112,7 +159,8 @@ def run(args) -> int:
             return 1
     if args.dry_run:
         return 1 if fails else 0
-    paths = write_design_set([doc for _, doc, _ in made], args.root)
-    for jpath, hpath in paths:
-        print(f"  wrote {jpath} and {hpath}")
+    paths = write_design_set([doc for _, doc, _ in made], root)
+    if not getattr(args, "json", False):
+        for jpath, hpath in paths:
+            print(f"  wrote {jpath} and {hpath}")
     return 1 if fails else 0

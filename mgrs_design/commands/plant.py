@@ -1,10 +1,12 @@
-"""``mgrs-design plant {drag-free,pitch,roll-yaw} [--json] [--mission PATH]``.
+"""``mgrs-design plant {drag-free,pitch,roll-yaw} [--json] [--root DIR] [--mission FILE]``.
 
 Prints the linearized plant of eq. (21) or eq. (25) built from the mission file: its matrices,
 its signal names with units, and its open-loop poles. ``--json`` prints one JSON object with the
 keys ``A``, ``B``, ``C``, ``D`` (row-major nested lists), ``inputs``, ``outputs``, ``poles_real``,
 ``poles_imag`` (and, for convenience, ``plant``, ``states``, ``input_units``, ``output_units``).
-The poles are sorted by modulus, then imaginary part, then real part.
+The poles are sorted by modulus, then imaginary part, then real part. The mission file is the
+project's (``--root`` rules of :func:`mgrs_design.project.find_root`) unless ``--mission``
+names another one.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import math
 
 import numpy as np
 
-from ..mission import default_mission_path, load_mission
+from ..mission import load_mission
 from ..models import drag_free_plant, pitch_plant, roll_yaw_plant
 
 __all__ = ["register", "run", "plant_summary", "signal_unit", "PLANTS"]
@@ -102,19 +104,26 @@ def _format_text(summary: dict, source: str) -> str:
 
 def register(subparsers) -> None:
     """Add the ``plant`` sub-command."""
+    from ._argtypes import add_input_options, add_root_option
+
     p = subparsers.add_parser("plant", help="print a linearized plant (eq. 21, 25) and its poles",
                               description="Print a linearized plant of the paper (eq. 21, 25): its "
                               "matrices, signal names with units and open-loop poles.")
     p.add_argument("which", choices=sorted(PLANTS), help="which plant")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--mission", default=None, metavar="PATH",
-                   help=f"mission file (default {default_mission_path()})")
+    add_root_option(p)
+    add_input_options(p, thrusters=False)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     """Print the plant; a bad mission file raises InputError (reported by the CLI, exit 2)."""
-    mission = load_mission(args.mission)
+    from ._argtypes import input_file, project_of
+
+    if args.mission is None:
+        mission = load_mission(project_of(args).mission_file)
+    else:
+        mission = load_mission(input_file(args, "mission", None))
     summary = plant_summary(args.which, mission)
     if args.json:
         print(json.dumps(summary, indent=2))

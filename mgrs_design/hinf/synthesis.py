@@ -57,6 +57,7 @@ def _check_arrays(A, B, C, D, nmeas, ncon, source="argument"):
 
 
 def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = None,
+               bracket: tuple[float, float] | None = None,
                rtol: float = 1e-4, backoff: float = BACKOFF_DEFAULT, max_iter: int = 100,
                max_backoff: float = 0.1, accelerate: bool = True,
                tol: Tolerances = Tolerances(),
@@ -75,6 +76,14 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
     gamma_max : float, optional
         Upper end of the search. By default the upper end is found by expanding from a
         data-scaled start (the Parrott bound, or the feedthrough/state scale when it is zero).
+    bracket : (float, float), optional
+        A warm start ``(gamma_lo, gamma_hi)``, e.g. a previous design's gamma divided and
+        multiplied by ``1 + margin`` after a small weight edit. Both ends are *tested*, never
+        trusted: an upper end with no controller is moved up, a lower end that a controller
+        reaches is moved down (each time by the bracket's own ratio, squared at every step),
+        until the bracket holds the optimum; the number of moves is
+        ``conditioning["bracket_widened"]`` and every test counts against ``max_iter``. The
+        result is the cold search's within ``rtol``. Excludes ``gamma_max``.
     rtol : float
         Relative width of the final bracket, and the certification tolerance.
     backoff : float
@@ -153,6 +162,11 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
     lo = g_lb            # certified infeasible (strict Parrott bound), possibly 0
     hi = np.inf
     best = None
+    feasible = []
+    widened = 0
+    if gamma_max is not None and bracket is not None:
+        raise InputError("argument", "bracket", "either gamma_max or bracket, not both",
+                         (gamma_max, bracket))
     if gamma_max is not None:
         if not (np.isfinite(gamma_max) and gamma_max > 0):
             raise InputError("argument", "gamma_max", "a positive finite number", gamma_max)
@@ -162,6 +176,9 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
                 f"hinfsyn: no controller achieves gamma_max={gamma_max:g} ({f.reason}); "
                 "raise gamma_max or omit it")
         hi, best = float(gamma_max), f
+        feasible.append(f)
+    elif bracket is not None:
+        lo, hi, best, feasible, widened = _check_bracket(bracket, g_lb, test)
     else:
         g = _start_gamma(nz, g_lb)
         while True:
@@ -171,15 +188,18 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
                 break
             lo = max(lo, g)
             g *= _EXPAND
+        feasible.append(f)
     # bisection (geometric; while lo == 0, step down by the expansion factor), accelerated
     # near the end by a safeguarded root model of the feasibility figures (see _predict_root)
-    feasible = [f] if best is f else []
     model_on = bool(accelerate)
+    # a warm bracket is already narrow: the root model may place points from its start
+    model_bracket = _MODEL_BRACKET if bracket is None or lo <= 0 else max(
+        _MODEL_BRACKET, hi / lo - 1.0)
     while hi > lo * (1.0 + rtol):
         g = np.sqrt(lo * hi) if lo > 0 else hi / _EXPAND
         aim = None
-        if model_on and lo > 0 and hi < lo * (1.0 + _MODEL_BRACKET):
-            pred = _predict_root(feasible, lo, lo * (1.0 + 2.0 * _MODEL_BRACKET))
+        if model_on and lo > 0 and hi < lo * (1.0 + model_bracket):
+            pred = _predict_root(feasible, lo, lo * (1.0 + 2.0 * model_bracket))
             if pred is not None and lo < pred < hi:
                 if hi > pred * (1.0 + rtol):
                     aim, g = "above", pred * (1.0 + rtol / 3.0)
@@ -235,12 +255,58 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
             if n else 1.0, **margins, **kfig,
             **{k: v for k, v in f.figures.items()}, "parrott_bound": g_lb,
             "backoff_used": float(g_design / hi - 1.0), "iterations": len(log)}
+    if bracket is not None:
+        cond["bracket_widened"] = widened
     if note:
         cond["note"] = note
     return {"Ak": Ak, "Bk": Bk, "Ck": Ck, "Dk": Dk, "Acl": Acl, "Bcl": Bcl, "Ccl": Ccl,
             "Dcl": Dcl, "gamma": float(gam), "peak_frequency": float(wpk),
             "bracket": (float(lo_cert), float(hi)), "gamma_design": float(g_design),
             "log": log, "conditioning": cond}
+
+
+def _check_bracket(bracket, g_lb, test):
+    """Test a warm-start bracket's ends and widen a wrong end (see ``synthesize``).
+
+    Returns ``lo, hi, best, feasible, widened``: a certified infeasible lower end (a failed
+    test, or the Parrott bound), the feasible upper end, its test, the feasible tests made,
+    and how many times an end was moved. ``test`` bounds the work (``max_iter``).
+    """
+    try:
+        g_lo, g_hi = (float(g) for g in bracket)
+    except (TypeError, ValueError):
+        raise InputError("argument", "bracket", "two numbers (gamma_lo, gamma_hi)",
+                         bracket) from None
+    if not (np.isfinite(g_lo) and np.isfinite(g_hi) and 0 < g_lo < g_hi):
+        raise InputError("argument", "bracket", "two finite numbers 0 < gamma_lo < gamma_hi",
+                         bracket)
+    ratio = g_hi / g_lo
+    lo, feasible, widened = g_lb, [], 0
+    g, step = max(g_hi, g_lb * ratio), ratio
+    while True:                     # the upper end: moved up until a controller reaches it
+        f = test(g)
+        if f.feasible:
+            hi, best = g, f
+            feasible.append(f)
+            break
+        lo = max(lo, g)
+        g *= step
+        step *= step
+        widened += 1
+    if lo > g_lb:                   # the upper end was moved: its last failure is the lower end
+        return lo, hi, best, feasible, widened
+    g, step = g_lo, ratio
+    while g > g_lb and g < hi:      # the lower end: moved down until no controller reaches it
+        f = test(g)
+        if not f.feasible:
+            lo = g
+            break
+        hi, best = g, f
+        feasible.append(f)
+        g /= step
+        step *= step
+        widened += 1
+    return lo, hi, best, feasible, widened
 
 
 def _design_and_certify(A, B, C, D, nmeas, ncon, nz, args, best, hi, backoff, g_lb, tol, rtol,
@@ -354,8 +420,9 @@ def _to_statespace(P):
 
 
 def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *,
-            gamma_max: float | None = None, rtol: float = 1e-4,
-            backoff: float = BACKOFF_DEFAULT, max_iter: int = 100, **tolerances) -> HinfResult:
+            gamma_max: float | None = None, bracket: tuple[float, float] | None = None,
+            rtol: float = 1e-4, backoff: float = BACKOFF_DEFAULT, max_iter: int = 100,
+            **tolerances) -> HinfResult:
     """Certified H-infinity synthesis for a continuous-time generalized plant.
 
     Parameters
@@ -370,6 +437,9 @@ def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *,
         :class:`~mgrs_design.linsys.PartitionedPlant` (then they must agree with it).
     gamma_max : float, optional
         Upper end of the gamma search (default: found by expansion from a finite start).
+    bracket : (float, float), optional
+        Warm start ``(gamma_lo, gamma_hi)`` (e.g. around a previous design's gamma); both ends
+        are tested and a wrong end is widened (see :func:`synthesize`).
     rtol : float
         Relative width of the final gamma bracket and certification tolerance.
     backoff : float
@@ -412,7 +482,8 @@ def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *,
         raise AssumptionError("input", f"the plant is discrete time (dt={P.dt!r}); hinfsyn "
                               "designs continuous-time controllers; remedy: synthesize on the "
                               "continuous plant and discretize the controller")
-    r = synthesize(P.A, P.B, P.C, P.D, nmeas, ncon, gamma_max=gamma_max, rtol=rtol,
+    r = synthesize(P.A, P.B, P.C, P.D, nmeas, ncon, gamma_max=gamma_max, bracket=bracket,
+                   rtol=rtol,
                    backoff=backoff, max_iter=max_iter, **tolerances)
     K = ct.ss(r["Ak"], r["Bk"], r["Ck"], r["Dk"])
     CL = ct.ss(r["Acl"], r["Bcl"], r["Ccl"], r["Dcl"])

@@ -155,17 +155,66 @@ class FrequencyEvaluator:
         lam, V = sla.eig(Ab)
         self.poles = lam
         cond = np.linalg.cond(V) if np.all(np.isfinite(V)) else np.inf
+        self._scale = scale
+        self._memo = None                 # the last grid's solutions, once it has siblings
         if np.isfinite(cond) and cond * _EPS <= rtol:
             self.method = "eig"
             self._lam = lam
             self._Bt = np.linalg.solve(V, Bb.astype(complex))
-            self._Ct = Cb @ V
+            self._T = V
         else:
             self.method = "hessenberg"
             H, Q = sla.hessenberg(Ab, calc_q=True)
             self._H = H
             self._Bt = Q.T @ Bb
-            self._Ct = Cb @ Q
+            self._T = Q
+        self._Ct = Cb @ self._T
+
+    def sibling(self, sys) -> "FrequencyEvaluator":
+        """An evaluator of ``sys``, a system with this one's ``A`` and ``B`` and its own ``C``,
+        ``D`` (e.g. ``T_o = I - S_o`` beside ``S_o``), sharing the factorization and the
+        solutions on a grid: ``(j w I - A)^-1 B`` is solved once per grid for both. The values
+        are those of ``FrequencyEvaluator(sys)`` bit for bit (same balancing, same transform,
+        same solves).
+
+        Raises
+        ------
+        ValueError
+            ``sys`` has another ``A`` or ``B``.
+        """
+        A, B, C, D = as_arrays(sys, name="sys", continuous=True)
+        if not (np.array_equal(A, self.A) and np.array_equal(B, self.B)):
+            raise ValueError("FrequencyEvaluator.sibling: the system must have the same A and B")
+        if self._memo is None:
+            self._memo = {}
+        out = object.__new__(FrequencyEvaluator)
+        out.__dict__.update(self.__dict__)
+        out.C, out.D, out.p = C, D, C.shape[0]
+        if self.n:
+            out._Ct = (C * self._scale[None, :]) @ self._T
+        return out
+
+    def _grid_solutions(self, s):
+        """``[(slice, (s_k I - H)^-1 Bt)]`` per chunk of the grid ``s``, remembered for the last
+        grid (shared with siblings); None when a point lies exactly on a pole."""
+        if self._memo is None:
+            return None
+        key = s.tobytes()
+        if self._memo.get("key") == key:
+            return self._memo["X"]
+        eye = np.eye(self.n)
+        sols = []
+        for lo in range(0, s.size, self.chunk):
+            sl = slice(lo, lo + self.chunk)
+            M = s[sl, None, None] * eye[None] - self._H[None]
+            rhs = np.broadcast_to(self._Bt, (M.shape[0],) + self._Bt.shape)
+            try:
+                sols.append((sl, np.linalg.solve(M, rhs)))
+            except np.linalg.LinAlgError:
+                return None
+        self._memo.clear()
+        self._memo.update(key=key, X=sols)
+        return sols
 
     def __call__(self, freqs_hz) -> np.ndarray:
         """Frequency response, shape ``(K, p, m)`` complex, at ``freqs_hz`` (Hz, shape (K,)).
@@ -187,7 +236,12 @@ class FrequencyEvaluator:
             bad = np.any(hit, axis=1)
             out[bad] = np.inf
             return out
-        _resolvent_solve(self._H, self._Bt, self._Ct, s, out, self.chunk)
+        sols = self._grid_solutions(s) if f.size > 1 and self._memo is not None else None
+        if sols is None:
+            _resolvent_solve(self._H, self._Bt, self._Ct, s, out, self.chunk)
+        else:
+            for sl, X in sols:
+                out[sl] += self._Ct @ X
         return out
 
     def sigma(self, freqs_hz) -> np.ndarray:
