@@ -193,7 +193,8 @@ def test_redesign_runs_with_one_blas_thread_and_restores_the_callers_limit(proj)
 
 
 def test_in_process_design_loops_under_a_two_thread_caller_has_the_cli_bytes(tmp_path):
-    """Reference: ``mgrs-design design pitch`` in a fresh process with OPENBLAS_NUM_THREADS
+    """Reference: ``mgrs-design design drag-free`` (the loop whose bytes depend on the BLAS
+    thread count: without the scoped limit this test fails) in a fresh process with OPENBLAS_NUM_THREADS
     unset. In this process the caller holds a two-thread BLAS limit; design_loops scopes its
     own single-thread limit, so the design set's bytes are the command's, and the caller's
     limit is back afterwards."""
@@ -210,12 +211,12 @@ def test_in_process_design_loops_under_a_two_thread_caller_has_the_cli_bytes(tmp
     root = tmp_path / "m"
     assert main(["init", str(root)]) == 0
     env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
-    subprocess.run([sys.executable, "-m", "mgrs_design", "design", "pitch", "--root", str(root)],
+    subprocess.run([sys.executable, "-m", "mgrs_design", "design", "drag-free", "--root", str(root)],
                    check=True, capture_output=True, env=env)
-    cli = {name: (root / "designs" / name).read_bytes() for name in ("pitch.json", "pitch.h")}
+    cli = {name: (root / "designs" / name).read_bytes() for name in ("drag_free.json", "drag_free.h")}
     with threadpool_limits(limits=2, user_api="blas"):
         before = [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
-        [(_, doc, _)] = design_loops(["pitch"], root, write=False)
+        [(_, doc, _)] = design_loops(["drag_free"], root, write=False)
         after = [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
     assert 2 in before and after == before
     files = design_set_files([doc])
