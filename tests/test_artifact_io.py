@@ -104,7 +104,7 @@ def test_schema_file_is_valid_draft_2020_12():
     assert schema()["properties"]["schema"]["const"] == SCHEMA_NAME
 
 
-# -- refusals (issue 7 acceptance) ---------------------------------------------------------------
+# -- refusals -------------------------------------------------------------------------------------
 def test_refuses_wrong_shape(written):
     edit(written, lambda d: d["controller"]["discrete"]["B"].pop())
     msg = refused(written)

@@ -1,4 +1,4 @@
-"""Acceptance of issue 2 for the mission file: derived numbers against the paper, validation."""
+"""The mission file: derived numbers against the paper, validation."""
 
 from __future__ import annotations
 

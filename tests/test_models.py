@@ -1,4 +1,4 @@
-"""Acceptance of issue 2 for the plants: paper figures, analytic responses, CasADi cross-check."""
+"""The plants: paper figures, analytic responses, CasADi cross-check."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from mgrs_design.models.nonlinear import (attitude_function, attitude_jacobian,
                                           body_rate_jacobian, translational_function,
                                           translational_jacobian)
 
-RTOL_CROSS = 1e-9   # issue 2: CasADi Jacobians equal the analytic plants to 1e-9 relative
+RTOL_CROSS = 1e-9   # CasADi Jacobians equal the analytic plants to 1e-9 relative
 
 
 def _assert_blocks_close(actual, expected, rtol, blocks):

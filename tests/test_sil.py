@@ -1,4 +1,4 @@
-"""Software-in-the-loop: the C headers against the JSON model, step by step (issue 7).
+"""Software-in-the-loop: the C headers against the JSON model, step by step.
 
 Each header is compiled with ``gcc -std=c99 -Wall -Wextra -Werror -pedantic`` in double and with
 ``-DMGRS_REAL=float``, driven with seeded random measurements, and compared with
@@ -26,7 +26,7 @@ from test_artifact_fixtures import ROOT, SIZES, synthetic_doc
 
 LOOPS = tuple(SIZES)
 STEPS = 4000
-DOUBLE_RTOL = 1e-12  # issue 7 acceptance
+DOUBLE_RTOL = 1e-12  # double-precision agreement of C and JSON steppers
 
 
 def float_bound(mission):
@@ -53,7 +53,7 @@ def inputs(design, seed=7):
 @pytest.fixture(scope="session")
 def gcc():
     if shutil.which("gcc") is None:
-        pytest.fail("gcc is required for the SIL tests (issue 7: it is on the CI machine)")
+        pytest.fail("gcc is required for the SIL tests (it is on the CI machine)")
     return "gcc"
 
 
@@ -232,7 +232,7 @@ def test_sil_real_designs(path, tmp_path, mission, gcc):
     d = read_design(path, mission=mission)
     h = path.with_suffix(".h")
     if not h.exists():
-        pytest.skip(f"{h.name} not written yet (issue 7 export step of `make designs`)")
+        pytest.skip(f"{h.name} not written yet (the export step of `mgrs-design design all`)")
     assert verify_header(h, d) == []
     K = d.K_discrete
     Y = inputs(d)

@@ -1,4 +1,4 @@
-"""The simulator trusts only the artifacts: it never imports the synthesis code (issue 8)."""
+"""The simulator trusts only the artifacts: it never imports the synthesis code."""
 
 from __future__ import annotations
 

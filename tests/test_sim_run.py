@@ -1,4 +1,4 @@
-"""Closed-loop runs of the validation simulator (issue 8): both controller kinds, determinism,
+"""Closed-loop runs of the validation simulator: both controller kinds, determinism,
 refusal of corrupt or stale artifacts, the end-to-end noise floor.
 
 The runs use *test fixture* controllers (lead compensators with integral action, Tustin plus

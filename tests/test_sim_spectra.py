@@ -106,7 +106,7 @@ def test_band_max_refuses_an_empty_band():
     assert band_max(f, np.arange(33.0).reshape(11, 3), (0.5, 1.0)).tolist() == [6, 7, 8]
 
 
-# -- spectral statistics (issue 8 follow-up) -----------------------------------------------------
+# -- spectral statistics -----------------------------------------------------------------------
 def _white_records(rng, n, records, fs=10.0):
     """``records`` columns of unit-ASD white noise (one-sided PSD 1), ``n`` samples each."""
     return rng.standard_normal((n, records)) * np.sqrt(fs / 2.0)

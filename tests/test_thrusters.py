@@ -1,4 +1,4 @@
-"""Thruster geometry, feasibility LPs and layout optimization (issue 4, paper App. 11.2)."""
+"""Thruster geometry, feasibility LPs and layout optimization (paper App. 11.2)."""
 
 from __future__ import annotations
 

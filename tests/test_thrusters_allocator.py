@@ -1,4 +1,4 @@
-"""The warm-started l1 allocator (issue 4; paper Sec. 7 and App. 11.2, problem OPT)."""
+"""The warm-started l1 allocator (paper Sec. 7 and App. 11.2, problem OPT)."""
 
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ def check_sequence(cfg, wrenches, smoothing):
         worst_eq = max(worst_eq, err / np.abs(weighted(cfg, F)).max())
         assert res.thrust.min() >= cfg.t_min_n * (1 - 1e-12)
         assert res.thrust.max() <= cfg.t_max_n * (1 + 1e-12)
-    assert worst_eq <= 1e-9      # issue 4: A T = F to 1e-9 relative
+    assert worst_eq <= 1e-9      # exact allocation: A T = F to 1e-9 relative
 
 
 def random_wrenches(cfg, count, seed):
@@ -44,7 +44,7 @@ def test_random_wrenches_exact_and_within_bounds(cfg):
 
 
 def test_10000_random_wrenches_exact_and_within_bounds(cfg):
-    """Issue 4 acceptance: 10,000 seeded wrenches, with and without smoothing."""
+    """10,000 seeded wrenches, with and without smoothing."""
     check_sequence(cfg, random_wrenches(cfg, 10_000, 4), smoothing=0.1)
     check_sequence(cfg, random_wrenches(cfg, 10_000, 5), smoothing=0.0)
 

@@ -1,4 +1,4 @@
-"""C99 headers ``designs/<loop>.h`` implementing ``controller.discrete`` of a design (issue 7).
+"""C99 headers ``designs/<loop>.h`` implementing ``controller.discrete`` of a design.
 
 Each header is self-contained: ``static const`` coefficients (``repr`` floats: the exact
 doubles of the JSON), no malloc, ``static inline`` functions (several headers may be included in
@@ -41,7 +41,7 @@ __all__ = ["header_text", "write_header", "verify_header", "coefficients_sha256"
            "build_shared_library", "CController", "GCC_FLAGS"]
 
 GCC_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
-"""Warning flags every header must compile cleanly with (issue 7)."""
+"""Warning flags every header must compile cleanly with."""
 
 _IDENT = re.compile(r"^[a-z][a-z0-9_]*$")
 
