@@ -59,10 +59,15 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
+_QUIET = {"on": False}
+
+
 def _stage(msg: str) -> None:
-    """One line per stage on stderr when it is not a terminal (logs), nothing otherwise."""
-    if not sys.stderr.isatty():
-        print(f"mc: {msg}", file=sys.stderr, flush=True)
+    """One line per stage on stdout when it is not a terminal (logs), nothing otherwise and
+    nothing with ``--json`` (stdout is then the JSON document; stderr stays for the one-line
+    error)."""
+    if not _QUIET["on"] and not sys.stdout.isatty():
+        print(f"mc: {msg}", flush=True)
 
 
 def _loop_mc(loop, mission, uncertainty, weights, design, samples_n, seed_, rtol):
@@ -116,6 +121,7 @@ def run(args) -> int:
     from ..robust.loop_robustness import certify_complex, frequency_grid
     from ..robust.uncertainty import load_uncertainty
 
+    _QUIET["on"] = bool(args.json)
     root = find_root(args.root)
     mission_path = root / "weights" / "mission.toml"
     uncertainty = load_uncertainty(mission_path)        # a bad table: InputError, exit 2
