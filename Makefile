@@ -43,7 +43,7 @@ check: venv
 	$(BIN)/mgrs-design check
 
 docs: venv
-	$(BIN)/mgrs-design figures
+	$(BIN)/mgrs-design figures --out docs/figures
 	$(BIN)/mgrs-design allocate --figure docs/figures/thrusters_layout.png > /dev/null
 	$(BIN)/mgrs-design simulate --hours 8 --seed 0 --controller json --out build/sim
 	cp build/sim/json/sim_*.png docs/figures/

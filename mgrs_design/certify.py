@@ -1,21 +1,61 @@
-"""Certification of an exported design: the discrete loop gate.
+"""Certification of an exported design: the gate ``check`` and ``design`` both run.
 
-The plant discretized by zero-order hold, closed with the exported discrete controller
-(delay register included), must be stable; its discrete ``||N_d||inf`` is computed by the
-Hamiltonian solver and cross-checked by a frequency sweep, and stored in the artifact's
-``metrics``.
+* the discrete loop gate (:func:`verify_discrete_loop`): the plant discretized by zero-order
+  hold, closed with the exported discrete controller (delay register included), must be
+  stable; its discrete ``||N_d||inf`` is computed by the Hamiltonian solver and cross-checked by
+  a frequency sweep, and stored in the artifact's ``metrics``;
+* the whole gate on one parsed design (:func:`design_failures`, :func:`check_design`): the
+  closed loop rebuilt from the file, ``||N||inf < 1`` by the engine's Hamiltonian method and,
+  independently, by SLICOT AB13DD (:func:`second_norm`), the stored gamma, staleness, the
+  discretization, the discrete loop, the C header, and the stability margins *recomputed from
+  the file's matrices* (:func:`mgrs_design.margins.margin_metrics`) against the mission's
+  ``[margins]`` requirements and against the stored ``metrics.margins``.
+
+``commands/check.py`` is the CLI layer above this module.
 """
 
 from __future__ import annotations
 
+import hashlib
+import math
+from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
+from .errors import ArtifactError
+
 from .linsys import (PartitionedPlant, as_arrays, balance_states, is_stable, lft, scale_states, sigma_max,
                      spectral_abscissa)
 
-__all__ = ["verify_discrete_loop", "discrete_hinfnorm", "sweep_peak"]
+__all__ = ["verify_discrete_loop", "discrete_hinfnorm", "sweep_peak", "design_failures",
+           "check_design", "second_norm", "margin_gate_failures", "GAMMA_RTOL_DEFAULT",
+           "DISCRETE_RTOL_DEFAULT", "NORM_CROSS_RTOL_DEFAULT", "MARGIN_RTOL_DEFAULT"]
+
+GAMMA_RTOL_DEFAULT = 1e-9
+"""Relative agreement asked between a stored norm and its recomputation. The recomputation is
+the same computation on the bit-identical matrices read back from the file (``repr`` floats), so
+it reproduces the stored value to rounding; 1e-9 leaves room for another BLAS and still fails a
+change in the 7th significant digit (a relative change of at least 1e-7)."""
+
+DISCRETE_RTOL_DEFAULT = 1e-9
+"""Agreement of the stored and recomputed discrete controller, relative to the largest entry of
+the recomputed ``[A B; C D]`` (same reasoning as :data:`GAMMA_RTOL_DEFAULT`)."""
+
+NORM_CROSS_RTOL_DEFAULT = 1e-6
+"""Relative agreement asked between the engine's ``||N||inf`` (Hamiltonian bisection,
+:func:`mgrs_design.hinf.hinfnorm`) and the independent value of :func:`second_norm` (the larger
+of SLICOT AB13DD, asked for ``1e-10`` relative, and a refined frequency sweep). The engine
+certifies its norm to ``1e-7`` relative (``hinfnorm(rtol=1e-7)``; on the committed set the two
+agree to 1e-14 .. 8.7e-8); 1e-6 leaves room for that and for the sweep's refinement on a sharp
+peak, and still fails an engine that is off in the 6th digit."""
+
+MARGIN_RTOL_DEFAULT = 1e-6
+"""Relative agreement asked between every stored ``metrics.margins`` number and its
+recomputation from the file's matrices. The recomputation runs the same code on the
+bit-identical matrices, so it reproduces the stored values to rounding; the refinements of the
+margin computation stop at ``1e-9`` relative in frequency, and 1e-6 leaves room for another
+BLAS while failing any edit of a stored margin beyond its 6th digit."""
 
 _EPS = float(np.finfo(float).eps)
 
@@ -163,3 +203,313 @@ def verify_discrete_loop(design: Any, *, margin=0.0, sweep_rtol=1e-6) -> dict:
     return {"discrete_gamma": gamma, "discrete_stable": stable,
             "discrete_peak_frequency_hz": peak_hz, "discrete_spectral_radius": rho,
             "discrete_gamma_sweep": sweep, "norm_solver": solver}
+
+
+# --------------------------------------------------------------------------------------------
+# the gate on one design file
+# --------------------------------------------------------------------------------------------
+
+def _agree(a: float, b: float, rtol: float) -> bool:
+    return abs(a - b) <= rtol * max(abs(a), abs(b))
+
+
+def second_norm(A, B, C, D, dt=None, *, tol: float = 1e-10) -> tuple[float, str]:
+    """``||G||inf`` of a stable system by methods independent of the engine's.
+
+    The larger of SLICOT AB13DD (:func:`control.linfnorm`, Bruinsma and Steinbuch's two-step
+    algorithm on the symplectic pencil) and a dense frequency sweep refined around its maximum
+    (:func:`sweep_peak`). Both return a gain attained at a frequency they evaluated, so each is
+    a lower bound of the supremum; their larger is compared with the engine's Hamiltonian
+    bisection. AB13DD alone is not enough: on the 58-state discrete drag-free loop it answers
+    0.802158 where the sweep (and a 200,000-point uniform grid) attains 0.802236, a peak its
+    pencil test misses. The state is first scaled by powers of two
+    (:func:`mgrs_design.linsys.balance_states`, exact).
+
+    Parameters
+    ----------
+    A, B, C, D : array_like
+    dt : float, optional
+        Sample time of a discrete system.
+    tol : float
+        Relative accuracy asked of AB13DD.
+
+    Returns
+    -------
+    (float, str)
+        The norm and which method gave it.
+    """
+    import control
+
+    A, B, C, D = as_arrays((A, B, C, D), name="system")
+    if A.shape[0]:
+        A, B, C = scale_states(balance_states(A), A, B, C)
+    sys = control.ss(A, B, C, D, dt) if dt is not None else control.ss(A, B, C, D)
+    slicot, _ = control.linfnorm(sys, tol=tol)
+    sweep, _ = sweep_peak(A, B, C, D, dt)
+    if float(slicot) >= sweep:
+        return float(slicot), "SLICOT AB13DD"
+    return float(sweep), "the frequency sweep (above SLICOT AB13DD's %r)" % float(slicot)
+
+
+def _norm_cross_failure(name: str, what: str, engine: float, other: tuple[float, str],
+                        rtol: float) -> list[str]:
+    value, method = other
+    if _agree(engine, value, rtol):
+        return []
+    return [f"{name}: second norm method: {what} by the engine's Hamiltonian method = "
+            f"{engine!r}, by {method} = {value!r}; they disagree by "
+            f"{abs(engine - value) / max(abs(engine), abs(value)):.3g} > {rtol:g} (relative)"]
+
+
+def _discretization_failures(design, rtol: float) -> list[str]:
+    """Lines where ``controller.discrete`` is not the documented discretization of
+    ``controller.continuous`` (Tustin, realization, output delay)."""
+    from .discretize import controller_discrete
+
+    K, Kd = design.K, design.K_discrete
+    real = design.realization if design.realization in ("balanced", "direct") else "balanced"
+    want = controller_discrete(K.A, K.B, K.C, K.D, design.dt,
+                               delay_samples=design.delay_samples, realization=real)
+    scale = max(float(np.max(np.abs(want[k]), initial=0.0)) for k in "ABCD")
+    for k in "ABCD":
+        got, ref = np.asarray(getattr(Kd, k)), np.asarray(want[k])
+        if got.shape != ref.shape:
+            return [f"{design.path}: controller.discrete.{k}: expected shape {ref.shape} of the "
+                    f"Tustin + {design.delay_samples}-sample-delay discretization of "
+                    f"controller.continuous, found {got.shape}"]
+        if got.size:
+            err = float(np.max(np.abs(got - ref)))
+            if err > rtol * scale:
+                i = np.unravel_index(int(np.argmax(np.abs(got - ref))), got.shape)
+                return [f"{design.path}: controller.discrete.{k}{list(map(int, i))}: expected "
+                        f"{ref[i]!r} (Tustin + {design.delay_samples}-sample delay of "
+                        f"controller.continuous), found {got[i]!r}; differs by {err:.3g} > "
+                        f"{rtol:g} x {scale:.3g}"]
+    return []
+
+
+def _margin_disagreements(stored, fresh, rtol: float, where: str = "metrics.margins"):
+    """Paths where the stored margins differ from the recomputed ones (first few)."""
+    out: list[str] = []
+    if isinstance(fresh, dict):
+        if not isinstance(stored, dict):
+            return [f"{where}: expected an object, found {type(stored).__name__}"]
+        for k, v in fresh.items():
+            out += _margin_disagreements(stored.get(k, _MISSING), v, rtol, f"{where}.{k}")
+        return out
+    if isinstance(fresh, list):
+        if not isinstance(stored, list) or len(stored) != len(fresh):
+            return [f"{where}: expected a list of {len(fresh)} entries, found "
+                    f"{len(stored) if isinstance(stored, list) else type(stored).__name__}"]
+        for i, (a, b) in enumerate(zip(stored, fresh)):
+            out += _margin_disagreements(a, b, rtol, f"{where}[{i}]")
+        return out
+    if stored is _MISSING:
+        return [f"{where}: missing, recomputed {fresh!r}"]
+    if isinstance(fresh, str) or fresh is None or stored is None:
+        return [] if stored == fresh else [f"{where}: stored {stored!r}, recomputed {fresh!r}"]
+    if (isinstance(stored, bool) or not isinstance(stored, (int, float))
+            or not _agree(float(stored), float(fresh), rtol)):
+        return [f"{where}: stored {stored!r}, recomputed {fresh!r}"]
+    return []
+
+
+_MISSING = object()
+
+
+def margin_gate_failures(design, requirements, *, margins: dict | None = None,
+                         margin_rtol: float = MARGIN_RTOL_DEFAULT) -> list[str]:
+    """The margins gate: recompute every margin from the file and hold it to the requirements.
+
+    Parameters
+    ----------
+    design : Design
+        A parsed design; its margins are recomputed from ``design.raw`` (the generalized plants
+        and controllers in the file, :func:`mgrs_design.margins.margin_metrics`).
+    requirements : MarginRequirements or None
+        The mission's ``[margins]``; None skips the requirement test (the recomputation is
+        still compared with the stored margins).
+    margins : dict, optional
+        Margins already computed from exactly these matrices (``design``'s pre-write gate, which
+        has just computed them); default: recompute.
+    margin_rtol : float
+        See :data:`MARGIN_RTOL_DEFAULT`.
+
+    Returns
+    -------
+    list of str
+        One line per margin below its requirement (naming the loop, continuous or discrete,
+        the channel, the margin, the value and the requirement), and one line when the stored
+        ``metrics.margins`` disagree with the recomputation.
+    """
+    from .margins import margin_failures, margin_metrics
+
+    name = str(design.path)
+    fresh = margin_metrics(design.raw) if margins is None else margins
+    fails = []
+    if requirements is not None:
+        fails += [f"{name}: margin: {line}"
+                  for line in margin_failures({"margins": fresh}, requirements, design.loop)]
+    bad = _margin_disagreements(design.metrics.get("margins", _MISSING), fresh, margin_rtol)
+    if bad:
+        more = f" (and {len(bad) - 3} more)" if len(bad) > 3 else ""
+        fails.append(f"{name}: metrics.margins disagree with the margins recomputed from the "
+                     f"file's matrices (rtol {margin_rtol:g}): {'; '.join(bad[:3])}{more}")
+    return fails
+
+
+def design_failures(design, *, root: Path | None, mission, header: bytes | None,
+                    h_path: Path, gamma_rtol: float = GAMMA_RTOL_DEFAULT,
+                    discrete_rtol: float = DISCRETE_RTOL_DEFAULT,
+                    norm_cross_rtol: float = NORM_CROSS_RTOL_DEFAULT,
+                    margin_rtol: float = MARGIN_RTOL_DEFAULT, margins: dict | None = None):
+    """The gate on one parsed design (shared by ``check`` and ``design``'s pre-write gate).
+
+    Parameters
+    ----------
+    design : Design
+    root : Path or None
+        Repository root for the staleness check (None skips it).
+    mission : Mission
+        The ``[sampling]`` table the design must match and the ``[margins]`` requirements.
+    header : bytes or None
+        The header file's bytes (None: the header is missing).
+    h_path : Path
+        Header path for messages.
+    gamma_rtol, discrete_rtol, norm_cross_rtol, margin_rtol : float
+        See :data:`GAMMA_RTOL_DEFAULT`, :data:`DISCRETE_RTOL_DEFAULT`,
+        :data:`NORM_CROSS_RTOL_DEFAULT`, :data:`MARGIN_RTOL_DEFAULT`.
+    margins : dict, optional
+        Passed to :func:`margin_gate_failures`.
+
+    Returns
+    -------
+    failures : list of str
+    summary : str
+    """
+    from .artifact.designset import header_mismatch, sampling_mismatch
+    from .artifact.io import stale_inputs
+    from .hinf import hinfnorm, is_stable
+
+    name = str(design.path)
+    fails: list[str] = []
+    if design.path.stem != design.loop:
+        fails.append(f"{name}: loop {design.loop!r} stored under the name {design.path.name!r}")
+    P = design.P.to_statespace()
+    K = design.K.to_statespace()
+    N = P.lft(K, design.n_control, design.n_measurement)
+    stable = bool(is_stable(N.A))
+    norm = math.inf
+    if not stable:
+        fails.append(f"{name}: closed loop F_l(P, K) is unstable")
+    else:
+        norm, _ = hinfnorm(N)
+        norm = float(norm)
+        if not norm < 1.0:
+            fails.append(f"{name}: ||F_l(P, K)||inf = {norm:.6g} is not below 1")
+        if not _agree(norm, design.gamma, gamma_rtol):
+            fails.append(f"{name}: gamma in the file {design.gamma!r} disagrees with the "
+                         f"recomputed ||F_l(P, K)||inf = {norm!r} (rtol {gamma_rtol:g})")
+        fails += _norm_cross_failure(name, "||F_l(P, K)||inf", norm,
+                                     second_norm(N.A, N.B, N.C, N.D), norm_cross_rtol)
+    stale = stale_inputs(design, root) if root is not None else []
+    if stale:
+        fails.append(f"{name}: stale: {', '.join(stale)} changed since the design was made; "
+                     "run make designs")
+    why = sampling_mismatch(design, mission)
+    if why:
+        fails.append(why)
+        stale = stale or ["[sampling]"]
+    fails += _discretization_failures(design, discrete_rtol)
+    disc = verify_discrete_loop(design)
+    if not disc["discrete_stable"]:
+        fails.append(f"{name}: the discrete loop (ZOH plant, exported controller) is unstable "
+                     f"(spectral radius {disc['discrete_spectral_radius']:.6g})")
+    else:
+        stored = design.metrics.get("discrete_gamma")
+        if (not isinstance(stored, (int, float)) or isinstance(stored, bool)
+                or not _agree(float(disc["discrete_gamma"]), float(stored), gamma_rtol)):
+            fails.append(f"{name}: metrics.discrete_gamma {stored!r} disagrees with the "
+                         f"recomputed discrete ||N_d||inf = {disc['discrete_gamma']!r}")
+        P_d, K_d, dt = _blocks(design)
+        fails += _norm_cross_failure(name, "discrete ||N_d||inf",
+                                     float(disc["discrete_gamma"]),
+                                     second_norm(*lft(P_d, K_d), dt), norm_cross_rtol)
+    if stable and disc["discrete_stable"]:
+        fails += margin_gate_failures(design, getattr(mission, "margins", None),
+                                      margins=margins, margin_rtol=margin_rtol)
+    else:
+        fails.append(f"{name}: margin: not computed (a loop is unstable)")
+    if header is None:
+        fails.append(f"{h_path}: header missing; run make designs")
+    else:
+        why = header_mismatch(design, header, h_path)
+        if why:
+            fails.append(why)
+    dg = disc["discrete_gamma"]
+    summary = (f"{name}: gamma = {norm:.4f} (file {design.gamma:.4f}), stable = {stable}, "
+               f"discrete gamma = {dg if dg is None else format(dg, '.4g')}, margins met, "
+               f"inputs {'stale' if stale else 'current'}")
+    return fails, summary
+
+
+def _read(path: Path) -> bytes | None:
+    """The file's bytes, None when missing; a directory or unreadable file is ArtifactError."""
+    try:
+        return path.read_bytes()
+    except FileNotFoundError:
+        return None
+    except IsADirectoryError:
+        raise ArtifactError(f"{path}: <file>: expected a file, found a directory") from None
+    except OSError as exc:
+        raise ArtifactError(f"{path}: <file>: expected a readable file, found "
+                            f"<{exc.strerror or exc}>") from None
+
+
+def check_design(path: Path, root: Path, mission, *, gamma_rtol: float = GAMMA_RTOL_DEFAULT,
+                 manifest: dict | None = None, **kw):
+    """Check one design file and its header (each read once).
+
+    Parameters
+    ----------
+    manifest : dict, optional
+        ``{file name: sha256}`` of the set's manifest; the JSON and header bytes must match it.
+    **kw
+        Further tolerances of :func:`design_failures`.
+
+    Returns
+    -------
+    failures : list of str
+    summary : str
+
+    Raises
+    ------
+    ArtifactError
+        The file is missing, unreadable, corrupt or of another schema.
+    """
+    from .artifact.io import design_from_bytes
+
+    path = Path(path)
+    data = _read(path)
+    if data is None:
+        raise ArtifactError(f"{path}: expected a design file, found none; run make designs")
+    h_path = path.with_suffix(".h")
+    header = _read(h_path)
+    design = design_from_bytes(data, path)
+    fails: list[str] = []
+    if manifest is not None:
+        for p, raw in ((path, data), (h_path, header)):
+            want = manifest.get(p.name)
+            if raw is None:
+                continue
+            got = hashlib.sha256(raw).hexdigest()
+            if want is None:
+                fails.append(f"{p}: content digest: not listed in SHA256SUMS; run make "
+                             "designs")
+            elif got != want:
+                fails.append(f"{p}: content digest: expected sha256 {want[:16]}... from "
+                             f"SHA256SUMS, found {got[:16]}... (changed after it was "
+                             "written); run make designs")
+    more, summary = design_failures(design, root=root, mission=mission, header=header,
+                                    h_path=h_path, gamma_rtol=gamma_rtol, **kw)
+    return fails + more, summary

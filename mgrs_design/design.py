@@ -310,12 +310,14 @@ def artifact_document(result: DesignResult, *, version: str | None = None) -> di
 def _margins_and_index(result: DesignResult, doc: dict) -> dict:
     """``margins`` (:func:`mgrs_design.margins.margin_metrics`), their worst figures, and the
     in-band index of the ``z_e`` rows (:func:`mgrs_design.performance.in_band_index`)."""
-    from .margins import freqresp_hz, margin_metrics, margin_summary
+    from .linsys import FrequencyEvaluator
+    from .margins import margin_metrics, margin_summary
     from .performance import in_band_index
 
     names = signal_names(result.inputs.loop, sensitivity=result.inputs.weights.w_s is not None)
     margins = margin_metrics(doc)
-    idx = in_band_index(freqresp_hz(_abcd(result.CL)), range(len(names["measurement"])),
+    # rtol=0: the batched Hessenberg path (backward stable at each frequency)
+    idx = in_band_index(FrequencyEvaluator(result.CL, rtol=0), range(len(names["measurement"])),
                         names["performance"], result.inputs.mission.requirements.band_hz,
                         weight=result.inputs.weights.w_p.magnitude,
                         peak_frequency_hz=result.peak_frequency_hz)

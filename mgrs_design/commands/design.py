@@ -67,7 +67,7 @@ def _gate(made, root) -> list[str]:
 
     from ..artifact.io import Design
     from ..design import DESIGNS_DIR, design_set_files
-    from .check import design_failures
+    from ..certify import design_failures
 
     files = design_set_files([doc for _, doc, _ in made])
     fails = []
@@ -76,7 +76,8 @@ def _gate(made, root) -> list[str]:
         design = Design.from_document(json.loads(files[jpath.name]), jpath)
         more, _ = design_failures(design, root=None, mission=result.inputs.mission,
                                   header=files[jpath.with_suffix(".h").name].encode("utf-8"),
-                                  h_path=jpath.with_suffix(".h"))
+                                  h_path=jpath.with_suffix(".h"),
+                                  margins=doc["metrics"].get("margins"))
         fails += more
     return fails
 

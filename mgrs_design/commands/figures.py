@@ -1,6 +1,10 @@
-"""``mgrs-design figures [--designs DIR] [--out DIR]``: regenerate the design figures.
+"""``mgrs-design figures [--root DIR] [--designs DIR] [--out DIR]``: regenerate the design figures.
 
-Writes, from the current ``designs/*.json`` and weight files:
+The project folder is ``--root`` or else the nearest parent of the current directory holding
+``weights/mission.toml`` (:func:`mgrs_design.project.find_root`); ``--designs`` defaults to its
+``designs/`` and ``--out`` to its ``build/figures`` (``make docs`` passes ``--out docs/figures``).
+One line per stage is printed (on standard output). Writes, from the current
+``designs/*.json`` and weight files:
 
 * ``weights_drag_free.png``: the drag-free weights against the physical levels they bound
   (paper Fig. 5, 6, 8): ``|W_d|`` against twice the single-thruster noise times the force-row
@@ -12,7 +16,11 @@ Writes, from the current ``designs/*.json`` and weight files:
 * ``sv_drag_free.png``: singular values of S_o and T_o (Fig. 9) and of S_I, the S and T
   bandwidths, and ``sigma_max(W_p G W_d)`` with the Sec. 6.2 lower bound;
 * ``sv_attitude.png``: S_o and T_o of pitch and roll/yaw (Fig. 12) and the rate transfer
-  ``N_rate`` of Sec. 6.3 against the eq. (27) rate bound.
+  ``N_rate`` of Sec. 6.3 against the eq. (27) rate bound;
+* ``margins_<loop>.png`` for each loop: the balanced disk margin vs frequency at the plant input,
+  output and both (continuous and discrete loop) with the mission's required alpha, and the
+  loop-at-a-time Nichols chart with the gain/phase-margin box
+  (:func:`mgrs_design.margin_plots.margins_figure`).
 
 Every loop quantity is recomputed from the artifact alone by
 :func:`mgrs_design.figure_data.loop_data` (its generalized plant P and controller K,
@@ -34,24 +42,33 @@ from ..errors import ArtifactError
 if TYPE_CHECKING:
     from ..figure_data import LoopData
 
-__all__ = ["register", "run", "make_figures", "FIGURES"]
+__all__ = ["register", "run", "make_figures", "make_margin_figures", "FIGURES",
+           "MARGIN_FIGURES"]
 
 FIGURES = ("weights_drag_free.png", "weights_attitude.png", "sv_drag_free.png",
            "sv_attitude.png")
-"""Files written to the output directory."""
+"""Files written to the output directory by :func:`make_figures`."""
 
 LOOPS = ("drag_free", "pitch", "roll_yaw")
+
+MARGIN_FIGURES = tuple(f"margins_{loop}.png" for loop in LOOPS)
+"""The margins figures (:func:`make_margin_figures`), one per loop."""
 _TITLE = {"drag_free": "drag-free", "pitch": "pitch", "roll_yaw": "roll/yaw"}
 
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "figures", help="regenerate docs/figures/ from designs/*.json and the weight files",
-        description="Regenerate the weight and singular-value figures (paper Fig. 6, 8-12).")
-    p.add_argument("--designs", default="designs", metavar="DIR",
-                   help="directory holding drag_free.json, pitch.json, roll_yaw.json")
-    p.add_argument("--out", default=str(Path("docs") / "figures"), metavar="DIR",
-                   help="output directory (default docs/figures)")
+        "figures", help="regenerate the design figures from designs/*.json and the weight files",
+        description="Regenerate the weight, singular-value (paper Fig. 6, 8-12) and margins "
+                    "figures.")
+    p.add_argument("--root", default=None, metavar="DIR",
+                   help="project folder (default: the nearest parent of the current directory "
+                        "holding weights/mission.toml)")
+    p.add_argument("--designs", default=None, metavar="DIR",
+                   help="directory holding drag_free.json, pitch.json, roll_yaw.json (default "
+                        "the project's designs/)")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="output directory (default the project's build/figures)")
     p.set_defaults(func=run)
 
 
@@ -258,6 +275,38 @@ def make_figures(loops: Mapping[str, tuple], inputs: Mapping[str, object],
     return written
 
 
+def make_margin_figures(docs: Mapping[str, dict], requirements, out_dir: str | Path,
+                        stage=None) -> list[Path]:
+    """Write ``margins_<loop>.png`` for each loop (:data:`MARGIN_FIGURES` order).
+
+    Parameters
+    ----------
+    docs : mapping loop -> dict
+        The design documents (``Design.raw``): generalized plants and controllers.
+    requirements : MarginRequirements or None
+        The mission's ``[margins]`` (drawn as the requirement line and box).
+    out_dir : path-like
+    stage : callable, optional
+        Called with a one-line message before each figure.
+    """
+    import matplotlib.pyplot as plt
+
+    from ..margin_plots import margins_figure
+    from ..plots import write_png
+
+    out = Path(out_dir)
+    written = []
+    for loop, name in zip(LOOPS, MARGIN_FIGURES):
+        if stage is not None:
+            stage(f"margins figure of {loop}")
+        fig = margins_figure(docs[loop], requirements)
+        try:
+            written.append(write_png(fig, out / name))
+        finally:
+            plt.close(fig)
+    return written
+
+
 def _read(designs_dir: Path, root: Path):
     from ..artifact import read_design, stale_inputs
 
@@ -274,17 +323,32 @@ def _read(designs_dir: Path, root: Path):
         if stale:
             raise ArtifactError(f"{path}: stale (made from other versions of "
                                 f"{', '.join(stale)}); run make designs")
-        out[loop] = (d.P.to_statespace(), d.K.to_statespace(), d.plant_inputs, d.plant_outputs)
+        out[loop] = (d.P.to_statespace(), d.K.to_statespace(), d.plant_inputs, d.plant_outputs,
+                     d.raw)
     return out
 
 
 def run(args) -> int:
     """Regenerate the figures; 0 on success (errors: see :mod:`mgrs_design.cli`)."""
     from ..design import load_inputs
+    from ..project import Project, find_root
 
-    root = Path(".")
-    loops = _read(Path(args.designs), root)
+    project = Project(find_root(args.root))
+    root = project.root
+    designs = Path(args.designs) if args.designs is not None else project.designs_dir
+    out = Path(args.out) if args.out is not None else project.output_dir("figures")
+
+    def stage(msg):
+        print(f"figures: {msg}", file=sys.stdout, flush=True)
+
+    stage(f"reading the designs in {designs}")
+    read = _read(designs, root)
     inputs = {loop: load_inputs(loop, root) for loop in LOOPS}
-    for path in make_figures(loops, inputs, args.out):
+    stage("weight and singular-value figures")
+    loops = {loop: v[:4] for loop, v in read.items()}
+    written = make_figures(loops, inputs, out)
+    written += make_margin_figures({loop: v[4] for loop, v in read.items()},
+                                   inputs["drag_free"].mission.margins, out, stage=stage)
+    for path in written:
         print(f"wrote {path}", file=sys.stdout)
     return 0
