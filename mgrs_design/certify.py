@@ -415,7 +415,7 @@ def design_failures(design, *, root: Path | None, mission, header: bytes | None,
     stale = stale_inputs(design, root) if root is not None else []
     if stale:
         fails.append(f"{name}: stale: {', '.join(stale)} changed since the design was made; "
-                     "run make designs")
+                     "run mgrs-design design all")
     why = sampling_mismatch(design, mission)
     if why:
         fails.append(why)
@@ -441,7 +441,7 @@ def design_failures(design, *, root: Path | None, mission, header: bytes | None,
     else:
         fails.append(f"{name}: margin: not computed (a loop is unstable)")
     if header is None:
-        fails.append(f"{h_path}: header missing; run make designs")
+        fails.append(f"{h_path}: header missing; run mgrs-design design all")
     else:
         why = header_mismatch(design, header, h_path)
         if why:
@@ -492,7 +492,7 @@ def check_design(path: Path, root: Path, mission, *, gamma_rtol: float = GAMMA_R
     path = Path(path)
     data = _read(path)
     if data is None:
-        raise ArtifactError(f"{path}: expected a design file, found none; run make designs")
+        raise ArtifactError(f"{path}: expected a design file, found none; run mgrs-design design all")
     h_path = path.with_suffix(".h")
     header = _read(h_path)
     design = design_from_bytes(data, path)
@@ -509,7 +509,7 @@ def check_design(path: Path, root: Path, mission, *, gamma_rtol: float = GAMMA_R
             elif got != want:
                 fails.append(f"{p}: content digest: expected sha256 {want[:16]}... from "
                              f"SHA256SUMS, found {got[:16]}... (changed after it was "
-                             "written); run make designs")
+                             "written); run mgrs-design design all")
     more, summary = design_failures(design, root=root, mission=mission, header=header,
                                     h_path=h_path, gamma_rtol=gamma_rtol, **kw)
     return fails + more, summary

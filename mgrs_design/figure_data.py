@@ -70,7 +70,7 @@ def loop_data(loop: str, P: ct.StateSpace, K: ct.StateSpace, *, plant_inputs, pl
             return [pool.index(x) for x in labels]
         except ValueError as exc:
             raise ArtifactError(f"{loop}: generalized plant lacks signal {exc}; "
-                                "run make designs") from None
+                                "run mgrs-design design all") from None
 
     ny = len(names["measurement"])
     i_d = idx(names["exogenous"][:len(names["control"])], inp)
@@ -83,7 +83,7 @@ def loop_data(loop: str, P: ct.StateSpace, K: ct.StateSpace, *, plant_inputs, pl
     if i_u != list(range(len(inp) - len(i_u), len(inp))) or \
             i_y != list(range(len(out) - ny, len(out))):
         raise ArtifactError(f"{loop}: generalized plant is not ordered [d, n, u] -> [z, y]; "
-                            "run make designs")
+                            "run mgrs-design design all")
     S_o, T_o, S_I = sensitivities(G_eff, K)
     f = frequency_grid(S_o, WpGWd, extra_hz=tuple(band_hz), points_per_decade=points_per_decade,
                           margin_decades=1.0)

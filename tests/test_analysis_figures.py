@@ -146,7 +146,7 @@ def test_figures_command_without_designs_says_run_make_designs(tmp_path, capsys)
     code = main(["figures", "--designs", str(tmp_path / "none"), "--out", str(tmp_path)])
     err = capsys.readouterr().err.strip()
     assert code == 2
-    assert len(err.splitlines()) == 1 and "run make designs" in err and "drag_free.json" in err
+    assert len(err.splitlines()) == 1 and "run mgrs-design design all" in err and "drag_free.json" in err
     assert not list(tmp_path.glob("*.png"))
 
 
@@ -211,7 +211,7 @@ def test_figures_command_refuses_a_stale_design(tmp_path, monkeypatch, capsys):
     code = main(["figures", "--out", str(tmp_path / "figs")])
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1
-    assert "stale" in err and "run make designs" in err
+    assert "stale" in err and "run mgrs-design design all" in err
     if fresh:       # otherwise the tree's own stale design is named first
         assert "pitch.json" in err and "weights/pitch.toml" in err
     assert not (tmp_path / "figs").exists()

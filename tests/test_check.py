@@ -43,7 +43,7 @@ def test_changed_weight_makes_the_design_stale(root, capsys):
     assert main(["check", "--root", str(root)]) == 1
     err = capsys.readouterr().err
     assert f"{root / 'designs' / 'drag_free.json'}: stale: weights/drag_free.toml changed" in err
-    assert "run make designs" in err
+    assert "run mgrs-design design all" in err
     assert "pitch.json" not in err and "roll_yaw.json" not in err
 
 

@@ -77,7 +77,7 @@ def test_check_fails_when_a_declared_loop_is_missing(root, capsys):
     rc, out, err = _run(capsys, "check", "--root", root)
     assert rc == 1
     assert f"mgrs-design check: FAIL: {root / 'designs' / 'pitch.json'}: missing: every " \
-           "declared loop (drag_free, pitch, roll_yaw) needs its design; run make designs" in err
+           "declared loop (drag_free, pitch, roll_yaw) needs its design; run mgrs-design design all" in err
     assert "ok " in out and "drag_free.json" in out and "roll_yaw.json" in out
 
 

@@ -147,7 +147,7 @@ def test_margin_failures_names_loop_margin_value_and_requirement():
     assert any("gain margin" in ln for ln in margin_failures(doc["metrics"], tight, "pitch"))
     del m["margins"]
     assert margin_failures(m, DEFAULTS, "pitch") == ["pitch: metrics.margins missing "
-                                                     "(run make designs)"]
+                                                     "(run mgrs-design design all)"]
 
 
 def test_margin_figure_draws_the_requirement_and_every_channel():

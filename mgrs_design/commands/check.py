@@ -110,7 +110,7 @@ def _rebuild_failures(root: Path, loops) -> list[str]:
         if got != text:
             fails.append(f"{path}: rebuild: expected the bytes re-synthesized from the current "
                          f"inputs, found {'no file' if got is None else 'different bytes'}; "
-                         "run make designs")
+                         "run mgrs-design design all")
     return fails
 
 
@@ -135,7 +135,7 @@ def run(args) -> int:
         print(f"mgrs-design check: FAIL: {line}", file=sys.stderr)
 
     if not any((ddir / f"{loop}.json").exists() for loop in LOOPS):
-        fail(f"no designs in {ddir}; run make designs")
+        fail(f"no designs in {ddir}; run mgrs-design design all")
         return 1
     status = 0
     manifest = None
@@ -148,7 +148,7 @@ def run(args) -> int:
         path = ddir / f"{loop}.json"
         if not path.exists() and not path.is_symlink():
             fail(f"{path}: missing: every declared loop ({', '.join(LOOPS)}) needs its design; "
-                 "run make designs")
+                 "run mgrs-design design all")
             status = max(status, 1)
             continue
         try:

@@ -24,7 +24,7 @@ One line per stage is printed (on standard output). Writes, from the current
 
 Every loop quantity is recomputed from the artifact alone by
 :func:`mgrs_design.figure_data.loop_data` (its generalized plant P and controller K,
-u = K y). A missing or stale design is a one-line error ("run make designs",
+u = K y). A missing or stale design is a one-line error ("run mgrs-design design all",
 exit 2).
 """
 
@@ -314,7 +314,7 @@ def _read(designs_dir: Path, root: Path):
                if not (designs_dir / f"{loop}.json").is_file()]
     if missing:
         raise ArtifactError(f"{', '.join(missing)}: expected a design file, found none; "
-                            "run make designs")
+                            "run mgrs-design design all")
     out = {}
     for loop in LOOPS:
         path = designs_dir / f"{loop}.json"
@@ -322,7 +322,7 @@ def _read(designs_dir: Path, root: Path):
         stale = stale_inputs(d, root)
         if stale:
             raise ArtifactError(f"{path}: stale (made from other versions of "
-                                f"{', '.join(stale)}); run make designs")
+                                f"{', '.join(stale)}); run mgrs-design design all")
         out[loop] = (d.P.to_statespace(), d.K.to_statespace(), d.plant_inputs, d.plant_outputs,
                      d.raw)
     return out

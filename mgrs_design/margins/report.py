@@ -143,7 +143,7 @@ def margin_failures(metrics: dict, requirements, loop: str) -> list[str]:
     """
     m = metrics.get("margins")
     if not isinstance(m, dict):
-        return [f"{loop}: metrics.margins missing (run make designs)"]
+        return [f"{loop}: metrics.margins missing (run mgrs-design design all)"]
     dt = float(m["sample_time_s"])
     delay_req = requirements.delay_margin_samples * dt
     lines = []
