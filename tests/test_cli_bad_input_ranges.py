@@ -210,5 +210,5 @@ def test_brief_sigint_during_any_command_is_exit_130_one_line(root, tmp_path, ar
         pytest.skip("the run ended before the signal")
     assert "Traceback" not in err and "KeyboardInterrupt" not in err
     assert proc.returncode == 130, err
-    lines = err.splitlines()
+    lines = without_progress(err)           # the stage lines before the signal aside
     assert len(lines) == 1 and "interrupted" in lines[0], lines

@@ -72,7 +72,7 @@ def test_brief_missing_command_is_one_line(capsys):
     (("simulate", "--seed", "-1"), "--seed"),          # was a numpy traceback
     (("simulate", "--hours", "nan"), "--hours"),
     (("allocate", "--samples", "abc"), "--samples"),
-    (("mc", "--loop", "pitch"), "--loop"),
+    (("mc", "--loop", "yaw"), "--loop"),
 ])
 def test_brief_bad_flag_value_is_one_line_naming_the_flag(capsys, argv, flag):
     line = _one_line(capsys, *argv)

@@ -16,18 +16,18 @@ import pytest
 from mgrs_design.cli import main
 
 
-def test_allocate_optimize_without_casadi_names_the_extra(monkeypatch, capsys):
+def test_allocate_optimize_without_casadi_names_the_install(monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "casadi", None)
     rc = main(["allocate", "--optimize", "--samples", "10"])
     err = capsys.readouterr().err.splitlines()
     assert rc == 2 and len(err) == 1
-    assert "--optimize" in err[0] and "install mgrs-design[opt]" in err[0]
+    assert "--optimize" in err[0] and "pip install casadi" in err[0]
 
 
-def test_nonlinear_models_without_casadi_name_the_extra(monkeypatch):
+def test_nonlinear_models_without_casadi_name_the_install(monkeypatch):
     monkeypatch.setitem(sys.modules, "casadi", None)
     monkeypatch.delitem(sys.modules, "mgrs_design.models.nonlinear", raising=False)
-    with pytest.raises(ModuleNotFoundError, match=r"install mgrs-design\[opt\]"):
+    with pytest.raises(ModuleNotFoundError, match=r"pip install casadi"):
         importlib.import_module("mgrs_design.models.nonlinear")
 
 

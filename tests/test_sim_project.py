@@ -3,6 +3,8 @@ parent holding ``weights/mission.toml``; outputs default to ``<root>/build/simul
 
 from __future__ import annotations
 
+import re
+
 import json
 import os
 from pathlib import Path
@@ -37,4 +39,4 @@ def test_simulate_not_on_a_terminal_prints_one_line_per_stage(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert code in (0, 1)
     assert all(line.startswith("simulate: ") for line in err) and 3 <= len(err) <= 12
-    assert err[-1].endswith(str(tmp_path / "o" / "json"))
+    assert re.sub(r" \(t = \d+\.\d s\)$", "", err[-1]).endswith(str(tmp_path / "o" / "json"))

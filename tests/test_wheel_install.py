@@ -22,11 +22,11 @@ REPO = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.slow
 
 
-def _run(cmd, cwd, env):
+def _run(cmd, cwd, env, ok=(0,)):
     r = subprocess.run([str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True,
                        timeout=1800)
-    assert r.returncode == 0, f"{cmd}: rc={r.returncode}\n{r.stdout[-2000:]}\n{r.stderr[-2000:]}"
-    return r.stdout
+    assert r.returncode in ok, f"{cmd}: rc={r.returncode}\n{r.stdout[-2000:]}\n{r.stderr[-2000:]}"
+    return r.stdout if ok == (0,) else f"rc={r.returncode}\n{r.stdout}\n{r.stderr}"
 
 
 @pytest.fixture(scope="module")
@@ -53,13 +53,14 @@ def test_wheel_init_design_check_outside_a_checkout(installed):
     root = work / "my-mission"
     _run([mg, "design", "all"], root, env)
     out = _run([mg, "check"], root, env)
-    assert out.count("ok designs/") == 3
+    assert sum(1 for line in out.splitlines()
+               if line.startswith("ok ") and "designs/" in line and ".json:" in line) == 3, out
     for loop in ("drag_free", "pitch", "roll_yaw"):
         ours = json.loads((root / "designs" / f"{loop}.json").read_text())["gamma"]
         ref = json.loads((REPO / "designs" / f"{loop}.json").read_text())["gamma"]
         assert ours == pytest.approx(ref, rel=1e-9), loop
     out = _run([mg, "simulate", "--hours", "1"], root, env)
-    assert out.strip().endswith("PASSED")
+    assert out.strip().splitlines()[-1].startswith("PASSED"), out
     assert (root / "build" / "simulate").is_dir()
     # design and check already take --root: from another directory
     other = work / "elsewhere"
@@ -89,15 +90,16 @@ def test_wheel_design_plant_allocate_with_root_from_another_directory(installed)
     assert list(other.iterdir()) == []
 
 
-@pytest.mark.xfail(strict=False, reason="check, figures, simulate and mc resolve designs/, "
-                   "weights/ and their outputs from the current directory until each finds "
-                   "its project folder with mgrs_design.project.find_root")
 def test_wheel_check_figures_simulate_mc_with_root_from_another_directory(installed):
     bindir, work, env = installed
     mg, root = _designed(bindir, work, env)
     other = work / "elsewhere2"
     other.mkdir()
-    for argv in (["check"], ["figures"], ["simulate", "--hours", "1"],
-                 ["mc", "--samples", "20", "--no-figures"]):
+    for argv in (["check"], ["figures"], ["simulate", "--hours", "1"]):
         _run([mg, *argv, "--root", root], other, env)
+    # mc exits 1 when a sample misses a requirement (docs/robustness.md: the noise-scale corners
+    # of the box do); what this test asks is that it ran in the project and wrote there
+    out = _run([mg, "mc", "--samples", "20", "--no-figures", "--no-certificate", "--root", root],
+               other, env, ok=(0, 1))
+    assert (Path(root) / "build" / "mc" / "drag_free").is_dir(), out
     assert not (other / "build").exists() and not (other / "designs").exists()

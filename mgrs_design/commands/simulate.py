@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 from pathlib import Path
 
 from ..errors import InputError
@@ -46,8 +47,12 @@ def _noise_scale(items) -> dict[str, float]:
     return out
 
 
+_T0 = time.monotonic()
+
+
 def _line(msg: str) -> None:
-    sys.stderr.write(f"simulate: {msg}\n")
+    """A stage line in the shared format of ``commands/_progress.py`` (``(t = ... s)`` last)."""
+    sys.stderr.write(f"simulate: {msg} (t = {time.monotonic() - _T0:.1f} s)\n")
     sys.stderr.flush()
 
 

@@ -21,9 +21,9 @@ from __future__ import annotations
 
 try:
     import casadi as ca
-except ModuleNotFoundError:          # an optional dependency: the core runs without it
-    raise ModuleNotFoundError("mgrs_design.models.nonlinear needs CasADi: install "
-                              "mgrs-design[opt]", name="casadi") from None
+except ModuleNotFoundError:          # a broken install: one clear line, not a traceback
+    raise ModuleNotFoundError("mgrs_design.models.nonlinear needs CasADi, a dependency of "
+                              "mgrs-design: pip install casadi", name="casadi") from None
 import numpy as np
 
 __all__ = [

@@ -97,9 +97,9 @@ def optimize_layout(geometry: ThrusterGeometry, lower, upper, t_min: float, *,
     """
     try:
         import casadi as ca
-    except ModuleNotFoundError:      # an optional dependency: the core runs without it
+    except ModuleNotFoundError:      # a broken install: one clear line, not a traceback
         raise InputError("argument", "--optimize", "CasADi for the layout optimization "
-                         "(install mgrs-design[opt])", "<casadi not installed>") from None
+                         "(pip install casadi)", "<casadi not installed>") from None
 
     A0 = configuration_matrix(geometry)
     t_start, T_start = smallest_t_max(A0, lower, upper, t_min)
