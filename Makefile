@@ -47,6 +47,8 @@ docs: venv
 	$(BIN)/mgrs-design allocate --figure docs/figures/thrusters_layout.png > /dev/null
 	$(BIN)/mgrs-design simulate --hours 8 --seed 0 --controller json --out build/sim
 	cp build/sim/json/sim_*.png docs/figures/
+	$(BIN)/mgrs-design budget --hours 1 --seed 0 --out build/budget
+	cp build/budget/budget_*.png docs/figures/
 	$(BIN)/mgrs-design mc --loop all --samples 10000 --seed 0 --jobs 2 --out build/mc; cp build/mc/*/mc_*.png docs/figures/
 
 # The template of `mgrs-design init` carries copies of weights/*.toml (a wheel has no

@@ -142,7 +142,9 @@ def run_chunks(family: ClosedLoopFamily, samples: Samples, *, executor: str = "l
     return SampleResults.concatenate(parts)
 
 
-def _run_dask(family, samples, bounds, options, scheduler, done):
+@contextlib.contextmanager
+def _dask_client(scheduler):
+    """A Dask client for ``scheduler`` (an address, closed on exit, or a client, kept open)."""
     try:
         from distributed import Client
     except ImportError:  # pragma: no cover - dask is a dev dependency
@@ -158,14 +160,19 @@ def _run_dask(family, samples, bounds, options, scheduler, done):
     else:
         client = scheduler
     try:
+        yield client
+    finally:
+        if own:
+            client.close()
+
+
+def _run_dask(family, samples, bounds, options, scheduler, done):
+    with _dask_client(scheduler) as client:
         fam = client.scatter(family, broadcast=True)
         futs = [client.submit(_evaluate_chunk, fam, samples[a:b], options, pure=False)
                 for (a, b) in bounds]
         for k, fut in enumerate(futs):       # in order; the cluster works ahead meanwhile
             done(k, fut.result())
-    finally:
-        if own:
-            client.close()
 
 
 def _map_chunk(fn, shared, a: int, b: int):
@@ -198,24 +205,7 @@ def map_chunks(fn, shared, count: int, *, executor: str = "local", jobs: int = 1
             raise
         pool.shutdown(wait=True)
         return out
-    try:
-        from distributed import Client
-    except ImportError:  # pragma: no cover - dask is a dev dependency
-        raise InputError("argument", "--executor", "dask[distributed] installed for "
-                         "--executor dask", "dask") from None
-    own = not hasattr(scheduler, "submit")
-    if own:
-        try:
-            client = Client(scheduler, timeout="3s", set_as_default=False)
-        except OSError as exc:
-            raise InputError("argument", "--scheduler", "a reachable Dask scheduler address",
-                             f"<{scheduler}: {exc}>") from None
-    else:
-        client = scheduler
-    try:
+    with _dask_client(scheduler) as client:
         sh = client.scatter(shared, broadcast=True)
         futs = [client.submit(_map_chunk, fn, sh, a, b, pure=False) for (a, b) in bounds]
         return [f.result() for f in futs]
-    finally:
-        if own:
-            client.close()
