@@ -52,3 +52,18 @@ def fresh_process_output(code: str, *, hash_seed: str = "12345") -> str:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, cwd=ROOT, env=env)
     return out.stdout.strip()
+
+
+def copy_project(dest: Path) -> Path:
+    """``weights/`` and the committed design set (JSON, headers, manifest) copied to ``dest``."""
+    import shutil
+
+    from mgrs_design.artifact.outputset import MANIFEST_NAME
+
+    shutil.copytree(ROOT / "weights", dest / "weights")
+    (dest / "designs").mkdir()
+    for loop in ("drag_free", "pitch", "roll_yaw"):
+        for ext in (".json", ".h"):
+            shutil.copy2(ROOT / "designs" / f"{loop}{ext}", dest / "designs")
+    shutil.copy2(ROOT / "designs" / MANIFEST_NAME, dest / "designs")
+    return dest

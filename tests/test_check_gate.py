@@ -21,6 +21,8 @@ from mgrs_design.artifact import read_design, write_header
 from mgrs_design.artifact.outputset import MANIFEST_NAME, manifest_text
 from mgrs_design.cli import main
 
+from helpers import copy_project
+
 REPO = Path(__file__).resolve().parents[1]
 LOOPS = ("drag_free", "pitch", "roll_yaw")
 
@@ -28,13 +30,7 @@ LOOPS = ("drag_free", "pitch", "roll_yaw")
 @pytest.fixture
 def root(tmp_path):
     """weights/ and the committed designs/ set (JSON, headers, manifest) copied."""
-    shutil.copytree(REPO / "weights", tmp_path / "weights")
-    (tmp_path / "designs").mkdir()
-    for loop in LOOPS:
-        for ext in (".json", ".h"):
-            shutil.copy2(REPO / "designs" / f"{loop}{ext}", tmp_path / "designs")
-    shutil.copy2(REPO / "designs" / MANIFEST_NAME, tmp_path / "designs")
-    return tmp_path
+    return copy_project(tmp_path)
 
 
 def _digests(folder: Path) -> dict[str, str]:

@@ -17,15 +17,15 @@ import dataclasses
 import json
 import math
 import re
-import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from mgrs_design import certify
-from mgrs_design.artifact.outputset import MANIFEST_NAME
 from mgrs_design.cli import main
+
+from helpers import copy_project
 from mgrs_design.mission import load_mission
 
 REPO = Path(__file__).resolve().parents[1]
@@ -35,13 +35,7 @@ LOOPS = ("drag_free", "pitch", "roll_yaw")
 @pytest.fixture
 def root(tmp_path):
     """weights/ and the committed designs/ set copied to a scratch project folder."""
-    shutil.copytree(REPO / "weights", tmp_path / "weights")
-    (tmp_path / "designs").mkdir()
-    for loop in LOOPS:
-        for ext in (".json", ".h"):
-            shutil.copy2(REPO / "designs" / f"{loop}{ext}", tmp_path / "designs")
-    shutil.copy2(REPO / "designs" / MANIFEST_NAME, tmp_path / "designs")
-    return tmp_path
+    return copy_project(tmp_path)
 
 
 def _remove_table(text: str, name: str) -> str:
