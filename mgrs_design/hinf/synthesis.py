@@ -63,7 +63,7 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
                tol: Tolerances = Tolerances(),
                rank_tol: float = rank_tol_default,
                axis_tol: float = axis_tol_default, hautus_tol: float = hautus_tol_default,
-               norm_rtol: float | None = None) -> dict:
+               norm_rtol: float | None = None, max_expansions: int = 8) -> dict:
     """Certified H-infinity synthesis on arrays (the numerical core of :func:`hinfsyn`).
 
     Parameters
@@ -90,6 +90,10 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
         Relative back-off of the design gamma above the feasible end of the bracket.
     max_iter : int
         Bound on the feasibility tests (expansion plus bisection).
+    max_expansions : int
+        Bound on the upward expansion of a cold search (each step multiplies gamma by 100):
+        no feasible gamma within ``100 ** max_expansions`` times the data-scaled start (where
+        the test is already the LQG one) raises :class:`ConvergenceError`.
     accelerate : bool
         Place the last bisection points with a safeguarded root model of the feasibility
         figures (default); the bracket is still made of actual tests, and a model step whose
@@ -181,12 +185,14 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
         lo, hi, best, feasible, widened = _check_bracket(bracket, g_lb, test)
     else:
         g = _start_gamma(nz, g_lb)
-        while True:
+        for k in range(max_expansions + 1):
             f = test(g)
             if f.feasible:
                 hi, best = g, f
                 break
             lo = max(lo, g)
+            if k == max_expansions or not np.isfinite((g * _EXPAND) ** 2):
+                raise ConvergenceError(_no_feasible_gamma(g, f, k + 1, margins))
             g *= _EXPAND
         feasible.append(f)
     # bisection (geometric; while lo == 0, step down by the expansion factor), accelerated
@@ -385,6 +391,20 @@ def _predict_root(feasible, lo, g_max):
             if lo < r < g1:
                 roots.append(r)
     return max(roots) if roots else None
+
+
+def _no_feasible_gamma(g, f, tests, margins) -> str:
+    """The message of a cold search that found no feasible gamma."""
+    hidden = sum(int(margins.get(k, 0)) for k in ("a1_unresolved", "a3_unresolved",
+                                                  "a4_unresolved"))
+    why = (f"; {hidden} modes or zeros of the assumption checks A1, A3, A4 could not be "
+           "placed on a side of the imaginary axis in these coordinates (rounding hides it): "
+           "the plant is too badly scaled for double precision, or fails one of them; remedy: "
+           "give the plant in better-scaled states" if hidden else
+           "; at such gamma the test is the LQG one, so the plant fails the assumptions in a "
+           "way the checks A1 to A4 did not see; remedy: check the weights and the plant")
+    return (f"hinfsyn: no feasible gamma up to {g:.3g} after {tests} expansion tests (last: "
+            f"{f.reason}){why}")
 
 
 def _start_gamma(nz, g_lb):
