@@ -316,6 +316,20 @@ def _refuse_a1(A, M, stuck, side, thr, hautus_tol, *, pair, seen, axis_hint, uns
                           f"test){note}; {hint}")
 
 
+def _axis_zero_test(out, name, M, Bm, kw, system, meaning, weight) -> None:
+    """A3 or A4: record ``<name>_axis_margin`` and ``<name>_unresolved`` in ``out``, or raise
+    :class:`AssumptionError` for an invariant zero of ``system`` (the uncontrollable modes of
+    ``(M, Bm)``) on the imaginary axis."""
+    margin, zeros, hidden = axis_zero_margin(M, Bm, **kw)
+    if zeros.size:
+        raise AssumptionError(
+            name, f"{system} has an invariant zero on the imaginary axis at "
+            f"{_fmt(zeros[np.argmin(np.abs(zeros.real))])}: {meaning} at that frequency"
+            f"{_scale_and_note(M)[1]}; {_WEIGHT_REMEDY} (here: {weight})")
+    out[f"{name.lower()}_axis_margin"] = margin
+    out[f"{name.lower()}_unresolved"] = int(hidden.size)
+
+
 def check_assumptions(A, B1, B2, C1, C2, *, m2: int, p2: int,
                       axis_tol: float = axis_tol_default,
                       hautus_tol: float = hautus_tol_default,
@@ -368,25 +382,11 @@ def check_assumptions(A, B1, B2, C1, C2, *, m2: int, p2: int,
     out["a1_unresolved"] = int(hidden_u.size + hidden_y.size)
     # A3: zeros of (A, B2, C1, D12) = unobservable modes of (A - B2 C12, C11)
     p1, m1 = C1.shape[0], B1.shape[1]
-    M3 = (A - B2 @ C1[p1 - m2:, :]).T
-    margin, zeros, hidden = axis_zero_margin(M3, C1[:p1 - m2, :].T, **kw)
-    if zeros.size:
-        raise AssumptionError(
-            "A3", f"(A, B2, C1, D12) has an invariant zero on the imaginary axis at "
-            f"{_fmt(zeros[np.argmin(np.abs(zeros.real))])}: the controls cannot reach the "
-            f"performance outputs at that frequency{_scale_and_note(M3)[1]}; {_WEIGHT_REMEDY} "
-            "(here: a weight on z or on u)")
-    out["a3_axis_margin"] = margin
-    out["a3_unresolved"] = int(hidden.size)
+    _axis_zero_test(out, "A3", (A - B2 @ C1[p1 - m2:, :]).T, C1[:p1 - m2, :].T, kw,
+                    "(A, B2, C1, D12)", "the controls cannot reach the performance outputs",
+                    "a weight on z or on u")
     # A4 (dual): zeros of (A, B1, C2, D21) = uncontrollable modes of (A - B12 C2, B11)
-    M4 = A - B1[:, m1 - p2:] @ C2
-    margin, zeros, hidden = axis_zero_margin(M4, B1[:, :m1 - p2], **kw)
-    if zeros.size:
-        raise AssumptionError(
-            "A4", f"(A, B1, C2, D21) has an invariant zero on the imaginary axis at "
-            f"{_fmt(zeros[np.argmin(np.abs(zeros.real))])}: the exogenous inputs do not reach "
-            f"the measurements at that frequency{_scale_and_note(M4)[1]}; {_WEIGHT_REMEDY} "
-            "(here: a disturbance or noise weight on w)")
-    out["a4_axis_margin"] = margin
-    out["a4_unresolved"] = int(hidden.size)
+    _axis_zero_test(out, "A4", A - B1[:, m1 - p2:] @ C2, B1[:, :m1 - p2], kw,
+                    "(A, B1, C2, D21)", "the exogenous inputs do not reach the measurements",
+                    "a disturbance or noise weight on w")
     return out
