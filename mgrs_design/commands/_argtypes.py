@@ -82,22 +82,22 @@ def _real(text: str, expected: str) -> float:
     return value
 
 
-def seed(text: str) -> int:
-    """A seed of ``numpy.random.default_rng``: an integer >= 0."""
-    expected = "an integer >= 0"
+def _integer_at_least(text: str, low: int) -> int:
+    expected = f"an integer >= {low}"
     value = _integer(text, expected)
-    if value < 0:
+    if value < low:
         raise _fail(expected, text)
     return value
+
+
+def seed(text: str) -> int:
+    """A seed of ``numpy.random.default_rng``: an integer >= 0."""
+    return _integer_at_least(text, 0)
 
 
 def count(text: str) -> int:
     """A count of things: an integer >= 1 (no upper bound; use a bounded type for work sizes)."""
-    expected = "an integer >= 1"
-    value = _integer(text, expected)
-    if value < 1:
-        raise _fail(expected, text)
-    return value
+    return _integer_at_least(text, 1)
 
 
 def positive_int(maximum: int, reason: str):

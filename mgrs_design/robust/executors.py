@@ -52,6 +52,28 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+@contextlib.contextmanager
+def _sigint_blocked():
+    """Block SIGINT in the calling thread while the pool's workers are spawned (by ``submit``).
+
+    A spawned worker inherits the signal mask, so it starts with SIGINT blocked: a Ctrl-C to
+    the process group cannot hit a worker still importing, before its initializer ignores it
+    (that printed a KeyboardInterrupt traceback from the worker). The parent receives a Ctrl-C
+    of that moment as soon as the mask is restored. Main thread only; elsewhere a no-op.
+    """
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+
+
 def _evaluate_chunk(family: ClosedLoopFamily, samples: Samples, options: dict) -> SampleResults:
     with single_thread_blas():
         return evaluate(family, samples, **options)
@@ -118,17 +140,9 @@ def run_chunks(family: ClosedLoopFamily, samples: Samples, *, executor: str = "l
             pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"),
                                           initializer=_ignore_sigint)
             try:
-                # the workers are spawned by the first submit: with SIGINT blocked meanwhile
-                # they start with it blocked (a Ctrl-C to the process group then cannot hit a
-                # worker still importing, before its initializer), and the parent receives a
-                # Ctrl-C of that moment as soon as the mask is restored
-                import signal
-                mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-                try:
+                with _sigint_blocked():
                     futs = {pool.submit(_evaluate_chunk, family, samples[a:b], options): k
                             for k, (a, b) in enumerate(bounds)}
-                finally:
-                    signal.pthread_sigmask(signal.SIG_SETMASK, mask)
                 for fut in cf.as_completed(futs):
                     done(futs[fut], fut.result())
             except BaseException:
@@ -198,7 +212,8 @@ def map_chunks(fn, shared, count: int, *, executor: str = "local", jobs: int = 1
         pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"),
                                       initializer=_ignore_sigint)
         try:
-            futs = [pool.submit(_map_chunk, fn, shared, a, b) for (a, b) in bounds]
+            with _sigint_blocked():
+                futs = [pool.submit(_map_chunk, fn, shared, a, b) for (a, b) in bounds]
             out = [f.result() for f in futs]
         except BaseException:
             pool.shutdown(wait=True, cancel_futures=True)
