@@ -10,7 +10,7 @@ PYTEST_ARGS ?=
 # Small dense matrices on a shared 2-core machine: threaded BLAS only adds noise and overhead.
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: venv designs test test-all bench check docs lint clean sync-template
+.PHONY: venv designs test test-all bench check docs sim-figures lint clean sync-template
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -42,14 +42,19 @@ bench: venv
 check: venv
 	$(BIN)/mgrs-design check
 
-docs: venv
+docs: venv sim-figures
 	$(BIN)/mgrs-design figures --out docs/figures
 	$(BIN)/mgrs-design allocate --figure docs/figures/thrusters_layout.png > /dev/null
+	$(BIN)/mgrs-design mc --loop all --samples 10000 --seed 0 --jobs 2 --out build/mc; cp build/mc/*/mc_*.png docs/figures/
+
+# The validation figures of docs/validation.md, from the current simulator: the 8 h seed-0
+# run of the JSON controllers (docs/figures/sim_*.png) and the 1 h seed-0 noise budget
+# (docs/figures/budget_*.png). Same designs and truth: the same bytes.
+sim-figures: venv
 	$(BIN)/mgrs-design simulate --hours 8 --seed 0 --controller json --out build/sim
 	cp build/sim/json/sim_*.png docs/figures/
 	$(BIN)/mgrs-design budget --hours 1 --seed 0 --out build/budget
 	cp build/budget/budget_*.png docs/figures/
-	$(BIN)/mgrs-design mc --loop all --samples 10000 --seed 0 --jobs 2 --out build/mc; cp build/mc/*/mc_*.png docs/figures/
 
 # The template of `mgrs-design init` carries copies of weights/*.toml (a wheel has no
 # repository); tests/test_project_init.py fails until they are byte-identical again.

@@ -133,3 +133,32 @@ def test_budget_command_too_short_a_run_is_one_line(capsys, tmp_path):
     code = main(["budget", "--hours", "0.05", "--root", str(ROOT), "--out", str(tmp_path)])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "--hours" in err[0] and "found 0.05" in err[0]
+
+
+def test_factor_to_fail_two_flat_sources_analytic():
+    # analytic: powers of independent sources add, so a flat share P_s under a flat P_o reaches
+    # R^2 at F = sqrt((R^2 - P_o) / P_s); the sized factor is where every bin's chi-square
+    # estimate stays under R with probability prod_b P(chi2_nu/nu <= R^2 / (P_o + F^2 P_s))
+    from scipy.stats import chi2
+    f = np.logspace(-3, 1, 41)
+    ones = np.ones((len(f), 3))
+    proj = {"f_hz": f, "a": {"residual": 1e-13 * ones}, "b": {"residual": 4e-13 * ones}}
+    out = B.factor_to_fail(proj, "a", "residual", 1e-12, (0.01, 1.0), sources=("a", "b"))
+    assert out["threshold"] == pytest.approx(np.sqrt(1.0 - 0.16) * 10.0, rel=1e-12)
+    assert out["sized"] is None
+    assert B.projected_ratio(proj, "a", "residual", 1e-12, (0.01, 1.0), 10.0,
+                             sources=("a", "b")) == pytest.approx(np.sqrt(1.16), rel=1e-12)
+    nb = int(np.count_nonzero((f >= 0.01) & (f <= 1.0)))
+    nu = np.full(nb, 20.0)
+    sized = B.factor_to_fail(proj, "a", "residual", 1e-12, (0.01, 1.0), dof=nu,
+                             sources=("a", "b"), rtol=1e-6)
+    F = sized["sized"]
+    miss = chi2.cdf(20.0 / ((0.16 + F * F * 0.01)), 20.0) ** nb
+    assert miss == pytest.approx(0.01, rel=1e-4)
+    assert sized["miss_probability_at_sized"] <= 0.01
+    # 21 bins at the same level: the largest of them exceeds R before the expectation does
+    assert F < out["threshold"]
+    # the other sources alone over the requirement: nothing left to scale
+    loud = {**proj, "b": {"residual": 2e-12 * ones}}
+    assert B.factor_to_fail(loud, "a", "residual", 1e-12, (0.01, 1.0),
+                            sources=("a", "b"))["threshold"] == 0.0

@@ -3,8 +3,11 @@
 Short runs (0.25 h) on the committed designs: the mutated sources exceed their requirement
 several-fold (doss x10: about 6x the eq. 18 bound; thruster x10: about 1.7x; f_dp x3: 2x the
 acceleration bound), far beyond the log-binned estimator's spread at 0.25 h, so the gates'
-verdicts are not a matter of chance. The truth file's loader and the scalar coupling are
-checked against their references here as well.
+verdicts are not a matter of chance. Thruster noise reaches the residual acceleration only
+through the stiffness (``f_dp + K r_c``, Sec. 6.2): the factor at which it fails the
+acceleration gate is derived from the closed-loop noise budget (``budget_projection``), not
+assumed. The truth file's loader and the scalar coupling are checked against their references
+here as well.
 """
 
 from __future__ import annotations
@@ -66,7 +69,8 @@ def test_sec7_nominal_design_passes_every_gate(nominal):
 def test_sec7_louder_truth_noise_fails_the_named_gate(capsys, tmp_path, nominal, source, gate):
     """Truth DOSS noise x10 and thruster noise x10 break eq. (18); f_dp x3 breaks the 1e-12
     acceleration bound (thruster noise reaches the acceleration only through K r_c, with K
-    ~7e-7 s^-2, so the r_c gate refuses it first). DOSS x10 also drives the allocator into
+    ~7e-7 s^-2, so the r_c gate refuses it first; the factor that fails the acceleration gate
+    is derived from the budget in the next test). DOSS x10 also drives the allocator into
     its (slow, HiGHS) fallback on ~15 % of the steps, so it runs 0.1 h: still 6x the bound."""
     factor = "3" if source == "direct" else "10"
     code, s = _simulate(capsys, tmp_path, "--noise-scale", f"{source}={factor}",
@@ -76,6 +80,56 @@ def test_sec7_louder_truth_noise_fails_the_named_gate(capsys, tmp_path, nominal,
     assert s["gates"][gate]["value"] > s["gates"][gate]["requirement"]
     assert s["noise_scale"] == {source: float(factor)}
     assert nominal[1]["gates"][gate]["passed"] is True
+
+
+def test_paper_eq17_18_thruster_noise_fails_acceleration_at_the_budget_factor(
+        capsys, tmp_path, mission, nominal):
+    """Thruster noise reaches the residual acceleration ``f_dp + K r_c`` (the equation after
+    eq. 17) only through ``K r_c``: the closed-loop budget projection of the truth gives the
+    factor at which it fails the 1e-12 gate, and a simulation at that factor (rounded up to a
+    multiple of ten) fails the named gate. x10, the issue's mutation, fails eq. (18) (the test
+    above) but cannot fail the acceleration: the projection keeps it well under the bound."""
+    import math
+
+    from mgrs_design.sim import budget as B
+    from mgrs_design.sim.artifacts import _allocator, load_controllers
+    from mgrs_design.sim.runner import SimOptions, true_configuration
+    from mgrs_design.sim.spectra import band_mask, welch_layout
+    from mgrs_design.sim.truth_config import load_truth
+
+    seed, opt = 1, SimOptions(hours=float(HOURS))
+    truth = load_truth(ROOT / "weights" / "truth.toml")
+    ctrls = load_controllers(ROOT / "designs", mission, root=ROOT)
+    cfg, _, geom = _allocator(mission, ROOT / "weights" / "thrusters.toml", 0.1)
+    A_true = true_configuration(geom.positions, geom.plumes, geom.center_of_mass_m, truth,
+                                np.random.default_rng([seed, 1]))     # as simulate draws it
+    fs = 1.0 / ctrls["drag_free"].dt
+    n = int(round(opt.hours * 3600.0 * fs))
+    k0 = int(opt.settle_fraction * n)
+    # the projection on the gate's own estimator: three Welch segments of the settled record,
+    # 50 % overlap, log bins per decade of the gate
+    nperseg, _ = welch_layout(n - k0, opt.welch_segments)
+    est = B.BudgetEstimator(fs, segment_s=nperseg / fs, per_decade=opt.logbins_per_decade)
+    assert est.layout(n - k0)[0] == nperseg and est.layout(n - k0)[2] == opt.welch_segments
+    proj = B.project(mission, truth, ctrls, cfg.matrix, A_true, est, n, settle_index=k0)
+    band = mission.requirements.band_hz
+    req = {"rc": mission.requirements.control_error_m_rthz,
+           "residual": mission.requirements.residual_acceleration_m_s2_rthz}
+    nu = est.dof(n - k0, proj["counts"][band_mask(proj["f_hz"], band)])
+    acc = B.factor_to_fail(proj, "thruster", "residual", req["residual"], band, dof=nu)
+    rc = B.factor_to_fail(proj, "thruster", "rc", req["rc"], band)
+    # eq. (17)-(18): with K <= 1e-6 s^-2 an r_c within 1e-7 m/rtHz keeps K r_c <= 1e-13; x10
+    # thruster noise fails eq. (18) first and stays under the acceleration bound
+    assert rc["threshold"] < 10.0 < acc["threshold"]
+    assert B.projected_ratio(proj, "thruster", "residual", req["residual"], band, 10.0) < 1.0
+    assert acc["miss_probability_at_sized"] <= 0.01
+    factor = 10 * math.ceil(acc["sized"] / 10.0)
+    code, s = _simulate(capsys, tmp_path, "--noise-scale", f"thruster={factor}")
+    assert code == 1 and s["noise_scale"] == {"thruster": float(factor)}
+    g = s["gates"]["residual_acceleration"]
+    assert g["passed"] is False and "residual_acceleration" in s["failed_gates"]
+    assert g["value"] > g["requirement"]
+    assert nominal[1]["gates"]["residual_acceleration"]["passed"] is True
 
 
 def test_sec7_halved_drag_free_gain_fails_rc_gate(capsys, tmp_path, mission, nominal):

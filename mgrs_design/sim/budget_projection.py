@@ -311,7 +311,8 @@ def factor_to_fail(projected: dict, source: str, output: str, requirement: float
     ``min_a prod_b P(chi2_nu / nu <= R^2 / (P_o + F^2 P_s))`` (the minimum over the axes holds
     however the axes are correlated). The smallest ``F`` with that bound under
     ``miss_probability`` is found by doubling and bisection to ``rtol`` (the bound falls
-    monotonically with ``F``).
+    monotonically with ``F``). It can lie below ``threshold`` when many bins sit close to
+    their largest: the largest estimate of many then exceeds ``R`` before any expectation does.
 
     Parameters
     ----------
