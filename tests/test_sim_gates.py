@@ -1,7 +1,7 @@
 """Requirement gates of the validation simulator and the mutations each must refuse.
 
 Short runs (0.25 h) on the committed designs: the mutated sources exceed their requirement
-several-fold (doss x10: about 6x the eq. 18 bound; thruster x10: about 1.7x; f_dp x3: 2x the
+several-fold (doss x10: about 12x the eq. 18 bound; thruster x10: about 1.9x; f_dp x3: 2x the
 acceleration bound), far beyond the log-binned estimator's spread at 0.25 h, so the gates'
 verdicts are not a matter of chance. Thruster noise reaches the residual acceleration only
 through the stiffness (``f_dp + K r_c``, Sec. 6.2): the factor at which it fails the
@@ -71,7 +71,7 @@ def test_sec7_louder_truth_noise_fails_the_named_gate(capsys, tmp_path, nominal,
     acceleration bound (thruster noise reaches the acceleration only through K r_c, with K
     ~7e-7 s^-2, so the r_c gate refuses it first; the factor that fails the acceleration gate
     is derived from the budget in the next test). DOSS x10 also drives the allocator into
-    its (slow, HiGHS) fallback on ~15 % of the steps, so it runs 0.1 h: still 6x the bound."""
+    its (slow, HiGHS) fallback on ~15 % of the steps, so it runs 0.1 h: still 12x the bound."""
     factor = "3" if source == "direct" else "10"
     code, s = _simulate(capsys, tmp_path, "--noise-scale", f"{source}={factor}",
                         hours="0.1" if source == "doss" else HOURS)
