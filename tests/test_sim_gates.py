@@ -87,7 +87,7 @@ def test_paper_eq17_18_thruster_noise_fails_acceleration_at_the_budget_factor(
     """Thruster noise reaches the residual acceleration ``f_dp + K r_c`` (the equation after
     eq. 17) only through ``K r_c``: the closed-loop budget projection of the truth gives the
     factor at which it fails the 1e-12 gate, and a simulation at that factor (rounded up to a
-    multiple of ten) fails the named gate. x10, the issue's mutation, fails eq. (18) (the test
+    multiple of ten) fails the named gate. x10 fails eq. (18) (the test
     above) but cannot fail the acceleration: the projection keeps it well under the bound."""
     import math
 
