@@ -74,6 +74,19 @@ def _sigint_blocked():
         signal.pthread_sigmask(signal.SIG_SETMASK, mask)
 
 
+def _stop_pool(pool) -> None:
+    """Cancel the queued chunks and end the workers now (a Ctrl-C must not wait for a chunk
+    of slow samples to finish; the workers ignore SIGINT, so they are terminated by SIGTERM:
+    ``terminate_workers`` where Python has it, else each worker process)."""
+    pool.shutdown(wait=False, cancel_futures=True)
+    if hasattr(pool, "terminate_workers"):          # Python >= 3.14
+        pool.terminate_workers()
+    else:
+        for proc in list((getattr(pool, "_processes", None) or {}).values()):
+            proc.terminate()
+    pool.shutdown(wait=True)
+
+
 def _evaluate_chunk(family: ClosedLoopFamily, samples: Samples, options: dict) -> SampleResults:
     with single_thread_blas():
         return evaluate(family, samples, **options)
@@ -147,8 +160,8 @@ def run_chunks(family: ClosedLoopFamily, samples: Samples, *, executor: str = "l
                     done(futs[fut], fut.result())
             except BaseException:
                 # Ctrl-C or a failed chunk: drop the queued chunks (a plain ``with`` would wait
-                # for every one of them), let the running ones finish, then re-raise
-                pool.shutdown(wait=True, cancel_futures=True)
+                # for every one of them), stop the running ones, then re-raise
+                _stop_pool(pool)
                 raise
             pool.shutdown(wait=True)
         else:
@@ -216,7 +229,7 @@ def map_chunks(fn, shared, count: int, *, executor: str = "local", jobs: int = 1
                 futs = [pool.submit(_map_chunk, fn, shared, a, b) for (a, b) in bounds]
             out = [f.result() for f in futs]
         except BaseException:
-            pool.shutdown(wait=True, cancel_futures=True)
+            _stop_pool(pool)
             raise
         pool.shutdown(wait=True)
         return out
