@@ -89,6 +89,15 @@ class CStepper:
         """Zero the controller state (``mgrs_<loop>_reset``)."""
         self._reset_fn(self._args[0])
 
+    def kernel_handle(self) -> tuple:
+        """``(step_fn, state, y, u)`` for a compiled loop that calls the header directly.
+
+        ``step_fn`` is the ctypes function ``mgrs_<loop>_lib_step(state, y, u)``, ``state`` a
+        byte array over this stepper's state buffer (shared: :meth:`reset` zeroes it), ``y``
+        and ``u`` the input and output buffers.
+        """
+        return (self._step_fn, np.frombuffer(self._state, dtype=np.uint8), self.y, self.u)
+
     def step(self, y) -> np.ndarray:
         """One sample: ``u = C x + D y``, ``x <- A x + B y``; returns a copy of ``u``."""
         self.y[:] = y

@@ -23,8 +23,10 @@ One loop at the drag-free rate (10 Hz), see ``docs/validation.md``:
    discretized exactly by zero-order hold, nonlinear remainders evaluated each step and held.
    Attitude and translation are coupled through the thrusters and through ``delta f_eq``.
 
-Controllers given as matrices are stepped in NumPy (the reference path); compiled headers
-through their ctypes steppers. Both run through the same loop.
+The steps run in one of two loops (:mod:`.loops`): by default the compiled kernel of
+:mod:`.kernels` (numba; controllers given as matrices stepped in it, compiled headers called
+through their ctypes step functions from it, the allocator's dual simplex in it), or the NumPy
+reference loop (``compiled=False``), which the tests compare the kernel with.
 """
 
 from __future__ import annotations
@@ -36,8 +38,9 @@ import numpy as np
 
 from . import noise as _noise
 from .environment import TruthEnvironment
+from .loops import CompiledRun, Histories, LoopSetup, ReferenceRun, kernel_controllers
 from .spectra import welch_asd
-from .truth import (AttitudeRemainder, TranslationCoupling, attitude_linear, attitude_rhs,
+from .truth import (AttitudeRemainder, TranslationCoupling, attitude_linear,
                     orbit_rate, translational_linear, with_first_order_lag, zoh)
 
 __all__ = ["LoopController", "SimOptions", "SimResult", "simulate", "TIMING_KEYS",
@@ -205,7 +208,7 @@ def true_configuration(positions, plumes, center_of_mass, truth, rng) -> np.ndar
 def simulate(mission, truth, controllers: dict[str, LoopController], config_matrix, *,
              true_matrix=None, options: SimOptions | None = None, allocator: Any = None,
              kind: str = "json", progress: Callable[[int, int], None] | None = None,
-             dt_rtol: float = 1e-9) -> SimResult:
+             dt_rtol: float = 1e-9, compiled: bool = True) -> SimResult:
     """Run the closed-loop validation simulation of Sec. 7.
 
     Parameters
@@ -233,6 +236,12 @@ def simulate(mission, truth, controllers: dict[str, LoopController], config_matr
         ``progress(done, total)`` in steps, called every ``options.check_every`` steps.
     dt_rtol : float
         Relative tolerance when comparing sample times; the artifacts store ``1 / rate``.
+    compiled : bool
+        True (default): run the steps in the numba kernel of :mod:`.kernels` when every
+        controller is given as matrices or as a compiled header (:class:`~mgrs_design.
+        artifact.steppers.CStepper`) and the allocator is None or a compiled
+        :class:`~mgrs_design.thrusters.allocator.Allocator`; otherwise, or with False, the
+        NumPy reference loop. ``result.extra["loop"]`` says which ran.
 
     Returns
     -------
@@ -312,95 +321,55 @@ def simulate(mission, truth, controllers: dict[str, LoopController], config_matr
     const_in = m_inv * bias                                      # eq. (20d) bias
 
     # -- histories -----------------------------------------------------------------------------
-    r_hist = np.full((n_df, 3), np.nan)
-    s_hist = np.full((n_df, 9), np.nan)
-    u_df = np.full((n_df, 3), np.nan)
-    u_att = np.full((n_att, 3), np.nan)
-    thrust = np.zeros((n_df if allocator is not None else 0, n_thr))
-    feas = np.ones(n_df if allocator is not None else 0, dtype=bool)
-    sat = np.zeros(n_df if allocator is not None else 0, dtype=bool)
-    times = np.zeros(n_df if allocator is not None else 0)
-
-    step_df = c_df.make_stepper().step
-    step_p = c_p.make_stepper().step
-    step_ry = c_ry.make_stepper().step
+    n_alloc = n_df if allocator is not None else 0
+    h = Histories(r=np.full((n_df, 3), np.nan), s=np.full((n_df, 9), np.nan),
+                  rates=np.full((n_df, 3), np.nan),
+                   u_df=np.full((n_df, 3), np.nan), u_att=np.full((n_att, 3), np.nan),
+                   thrust=np.zeros((n_alloc, n_thr)), feas=np.ones(n_alloc, dtype=bool),
+                   sat=np.zeros(n_alloc, dtype=bool), times=np.zeros(n_alloc))
     if allocator is not None and hasattr(allocator, "reset"):
         allocator.reset()
-    xa = np.zeros(9)
-    xt = np.zeros(9)
-    m_cmd = np.zeros(3)
-    wrench = np.zeros(6)
+    steppers = [c.make_stepper() for c in (c_df, c_p, c_ry)]
+    loop = LoopSetup(ratio=ratio, quantize=opt.quantize, m_s=m_s, q_torque=q_torque,
+                 q_force=q_force, q_thr=q_thr, t_min=t_min, t_max=t_max, n=n, J=J,
+                 const_in=const_in, r_eq=r_eq, A_true=A_true, mats=(Phi_a, Ga_cmd, Ga_dir, Ga_g,
+                 Phi_t, Gt_cmd, Gt_dir), remainder=remainder, coupling=coupling,
+                 signals=(doss, att_noise, noise_wrench, f_env, m_env, f_dp))
+    kernel = kernel_controllers(steppers, allocator) if compiled else None
+    run = (CompiledRun(loop, kernel, allocator, h) if kernel is not None
+           else ReferenceRun(loop, steppers, allocator, h))
     diverged = ""
-    quiet = np.errstate(over="ignore", invalid="ignore")   # divergence is checked explicitly
-    rint = np.rint if opt.quantize else (lambda v: v)
     try:
-        quiet.__enter__()
         for k0 in range(0, n_df, opt.check_every):
-            for k in range(k0, min(n_df, k0 + opt.check_every)):
-                # controllers: attitude at its rate (held in between), drag-free every step
-                if k % ratio == 0:
-                    j = k // ratio
-                    y = xa[:3] + att_noise[j]
-                    m_cmd[:1] = step_p(y[:1])
-                    m_cmd[1:] = step_ry(y[1:])
-                    m_cmd[:] = rint(m_cmd / q_torque) * q_torque
-                    u_att[j] = m_cmd
-                u = step_df(xt[:3] + doss[k])
-                f_cmd = -m_s * rint(u * (m_s / q_force)) * (q_force / m_s)  # F_c = -m_s u_T
-                u_df[k] = -f_cmd / m_s
-                wrench[:3] = f_cmd
-                wrench[3:] = m_cmd
-                # allocation, quantization, saturation, realized wrench
-                if allocator is not None:
-                    res = allocator.allocate(wrench)
-                    T = rint(res.thrust / q_thr) * q_thr
-                    clipped = (T < t_min) | (T > t_max)
-                    np.clip(T, t_min, t_max, out=T)
-                    thrust[k] = T
-                    feas[k] = res.feasible
-                    sat[k] = clipped.any()
-                    times[k] = res.solve_time_s
-                    w_real = A_true @ T
-                else:
-                    w_real = wrench
-                # truth: attitude quantities at this step couple into the translation
-                s6 = xa[:6].tolist()
-                nw = noise_wrench[k]
-                torque = (xa[6:9] + nw[3:] + m_env[k]).tolist()
-                a_c, f_b = coupling(s6, torque, xt[:3].tolist(), xt[3:6].tolist(),
-                                    f_env[k].tolist())
-                d_in = const_in + np.array(a_c) - (np.array(f_b) + nw[:3]) / m_s + f_dp[k]
-                g = remainder(s6)
-                r_hist[k] = xt[:3]
-                s_hist[k] = xa
-                xa = Phi_a @ xa + Ga_cmd @ w_real[3:] + Ga_dir @ (nw[3:] + m_env[k]) + Ga_g @ g
-                xt = Phi_t @ xt + Gt_cmd @ (-w_real[:3] / m_s) + Gt_dir @ d_in
+            k1 = min(n_df, k0 + opt.check_every)
+            xa, xt = run.steps(k0, k1)
+            k = k1 - 1
             t_now = k * dt_d
             if not (np.all(np.isfinite(xa[:3])) and np.max(np.abs(xa[:3])) <= opt.angle_limit_rad):
                 raise _Diverged(f"attitude left +-{opt.angle_limit_rad} rad at t = {t_now:.1f} s")
             if not (np.all(np.isfinite(xt[:3])) and np.max(np.abs(xt[:3])) <= opt.rc_limit_m):
                 raise _Diverged(f"test mass left the {opt.rc_limit_m} m housing gap at t = "
                                 f"{t_now:.1f} s")
-            if allocator is not None and not feas[k0:k + 1].any():
+            if allocator is not None and not h.feas[k0:k + 1].any():
                 raise _Diverged(f"thrusters saturated: allocation infeasible at every step for "
                                 f"{(k + 1 - k0) * dt_d:.0f} s up to t = {t_now:.1f} s")
             if progress:
-                progress(min(n_df, k0 + opt.check_every), n_df)
+                progress(k1, n_df)
     except _Diverged as exc:
         diverged = str(exc)
-    finally:
-        quiet.__exit__(None, None, None)
+    r_hist, s_hist, u_df, u_att = h.r, h.s, h.u_df, h.u_att
+    thrust, feas, sat, times = h.thrust, h.feas, h.sat, h.times
 
     force_cmd = -m_s * u_df
     residual = f_dp + r_hist * k_true                    # f_dp + K r_c (bias removed)
-    # Euler-angle rates from the exact kinematics (the torque does not enter them)
-    rates = np.full((n_df, 3), np.nan) if diverged else attitude_rhs(
-        s_hist[:, :6], np.zeros((n_df, 3)), n, J)[:, :3]
+    # Euler-angle rates from the exact kinematics (the torque does not enter them), per step
+    rates = np.full((n_df, 3), np.nan) if diverged else h.rates
     out = SimResult(opt, kind, t_df, r_hist, force_cmd, residual, s_hist[:, :6].copy(),
                     rates, t_att, s_hist[::ratio, :3].copy(), u_att, thrust, feas, sat, times,
                     t_min_n=t_min, t_max_n=t_max, diverged=diverged,
                     extra={"truth_orbit_rate_rad_s": n, "fs_drag_free_hz": fs_d,
-                           "settle_index": int(opt.settle_fraction * n_df)})
+                           "settle_index": int(opt.settle_fraction * n_df),
+                           "loop": "compiled" if kernel is not None else "numpy"})
     if not diverged:
         out.freq, out.residual_asd = welch_asd(
             residual[out.extra["settle_index"]:], fs_d, segments=opt.welch_segments,

@@ -95,6 +95,10 @@ class Allocator:
     fallback_rtol : float
         Outside the achievable set, the second fallback LP may exceed the smallest weighted
         residual by this fraction of it while minimizing the smoothed cost.
+    compiled : bool
+        True (default): the dual simplex runs in the numba kernel of
+        :mod:`.allocator_kernel` (same algorithm, same LP, equal to rounding). False: the NumPy
+        reference implementation below, which the tests compare the kernel with.
 
     Examples
     --------
@@ -104,7 +108,7 @@ class Allocator:
 
     def __init__(self, config: ThrusterConfig, *, smoothing: float = 0.0, max_iter: int = 50,
                  rtol: float = 1e-12, residual_rtol: float = 1e-11,
-                 fallback_rtol: float = 1e-9):
+                 fallback_rtol: float = 1e-9, compiled: bool = True):
         if not (np.isfinite(smoothing) and smoothing >= 0):
             raise ValueError(f"smoothing must be a finite number >= 0, got {smoothing!r}")
         if int(max_iter) < 0:
@@ -137,13 +141,47 @@ class Allocator:
         self._basis0 = self._initial_basis()
         self._u = np.empty(2 * n)
         self._opt_bases()
+        self.compiled = bool(compiled)
+        self._kstate = None
+        if self.compiled:
+            from . import allocator_kernel as _k
+            self._kstate = _k.make_state(
+                self._A, self._M, self._c, self._row, self._basis0, self._S_inv,
+                self._S_shift, self._S_members, self._S_G, lo=self._lo, hi=self._hi,
+                rtol=self.rtol, residual_rtol=self.residual_rtol, fs=self._fs,
+                max_iter=self.max_iter)
+            self._kout = np.zeros(n)
         self.reset()
 
     # -- public ---------------------------------------------------------------------------------
     def reset(self) -> None:
         """Forget the previous thrust (next call solves plain OPT) and the warm basis."""
+        if self.compiled:
+            from .allocator_kernel import reset_state
+            reset_state(*self._kstate)
+            self._t_prev = self._kstate[8]      # the kernel's previous thrust (scaled)
+            return
         self._t_prev = np.full(self.n, self._lo)
         self._lp = _WarmDualSimplex(self._M, self._c, self._basis0, rtol=self.rtol)
+
+    @property
+    def kernel_state(self) -> tuple:
+        """The arrays of the compiled allocator (:func:`.allocator_kernel.make_state`), for
+        the simulator's compiled loop; None for the NumPy reference."""
+        return self._kstate
+
+    def finish_with_highs(self, wrench, status: int) -> tuple[np.ndarray, bool]:
+        """Answer a call the compiled kernel handed over (``status`` 1 or 2) with HiGHS.
+
+        Returns the thrust (N) and whether the command was achievable; the kernel's previous
+        thrust is advanced as :meth:`allocate` does.
+        """
+        from .allocator_kernel import finish_external
+        Fs = np.asarray(wrench, dtype=float) / self._row
+        T, feasible = self._highs(Fs, self._kstate[8].copy())
+        finish_external(np.ascontiguousarray(T, dtype=float), self._kout, self._kstate[8],
+                        self._kstate[15])
+        return self._kout.copy(), bool(feasible)
 
     def allocate(self, wrench) -> AllocationResult:
         """Allocate one commanded wrench ``[F_x, F_y, F_z, M_x, M_y, M_z]`` (N, N m).
@@ -154,6 +192,8 @@ class Allocator:
         F = np.asarray(wrench, dtype=float)
         if F.shape != (6,) or not math.isfinite(F.sum()):
             raise ValueError(f"wrench must be 6 finite numbers, got {wrench!r}")
+        if self.compiled:
+            return self._allocate_compiled(F, t0)
         Fs = F / self._row
         tp = self._t_prev
         n = self.n
@@ -193,6 +233,20 @@ class Allocator:
                                 time.perf_counter() - t0, int(iterations), method)
 
     # -- internals ------------------------------------------------------------------------------
+    def _allocate_compiled(self, F, t0) -> AllocationResult:
+        from .allocator_kernel import NEEDS_HIGHS_RESET, OPTIMAL, allocate_core
+        st = self._kstate
+        status = allocate_core(np.ascontiguousarray(F), self._kout, *st)
+        feasible, method = True, "dual-simplex"
+        iterations = 0 if status == NEEDS_HIGHS_RESET else int(st[16][4])
+        if status == OPTIMAL:
+            thrust = self._kout.copy()
+        else:
+            thrust, feasible = self.finish_with_highs(F, status)
+            method = "highs" if feasible else "fallback"
+        return AllocationResult(thrust, self._A_si @ thrust, bool(feasible),
+                                time.perf_counter() - t0, iterations, method)
+
     def _opt_bases(self) -> None:
         """Every optimal-basis candidate of plain OPT (lambda = 0), for the crash.
 
