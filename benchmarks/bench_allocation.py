@@ -3,7 +3,11 @@
 Median wall time per call of the warm-started :class:`mgrs_design.thrusters.Allocator` over
 10,000 seeded random wrenches inside the force/torque box, beside a cold-start
 ``scipy.optimize.linprog(method="highs")`` on the same LP (same wrenches, same previous thrust)
-in the same process; the ratio is the number to compare between machines. Two command
+in the same process; the ratio is the number to compare between machines (goal: >= 100x).
+The allocator is timed twice: compiled (numba, the default; each call from Python, so the
+time includes numba's call overhead, which the simulator's compiled loop does not pay) and the
+NumPy reference (``compiled=False``). The one-time compile (first run after an install or an
+edit) or cache load is timed apart and reported; the per-call figures exclude it. Two command
 sequences are timed:
 
 * ``random``: independent uniform wrenches in the box (the issue's stress case: the warm basis
@@ -26,6 +30,7 @@ from mgrs_design.thrusters import Allocator, load_thruster_config
 
 PAPER_US = 100.0   # Sec. 7: "average solve time ... on the order of 0.1 ms"
 GOAL_US = 50.0     # issue 4 acceptance
+GOAL_RATIO = 100.0  # the allocator >= 100x cold linprog
 
 
 def linprog_cold(cfg, F, t_prev, lam):
@@ -86,14 +91,20 @@ def main(argv=None) -> int:
     cfg = load_thruster_config()
     print(f"allocation benchmark: {args.samples} wrenches per sequence, lambda = "
           f"{args.smoothing:g}, seed {args.seed}")
+    t0 = time.perf_counter()
+    Allocator(cfg, smoothing=args.smoothing).allocate(0.5 * (cfg.envelope_lower
+                                                             + cfg.envelope_upper))
+    print(f"one-time compile / cache load of the compiled allocator: "
+          f"{time.perf_counter() - t0:.2f} s (excluded from the per-call figures below)")
     anchor = numpy_op_anchor_us()
     print(f"anchor: one tiny NumPy operation = {anchor:.2f} us on this machine")
-    print(f"{'sequence':<8} {'allocator us':>13} {'linprog us':>11} {'ratio':>7} "
+    print(f"{'sequence':<16} {'allocator us':>13} {'linprog us':>11} {'ratio':>7} "
           f"{'/ anchor':>9} {'mean pivots':>12} {'max pivots':>10} {'highs/fallback calls':>21}")
-    for kind in ("random", "walk"):
+    for kind, compiled in (("random", True), ("walk", True), ("random", False),
+                           ("walk", False)):
         rng = np.random.default_rng(args.seed)
         wrenches = sequence(kind, cfg, args.samples, rng)
-        alloc = Allocator(cfg, smoothing=args.smoothing)
+        alloc = Allocator(cfg, smoothing=args.smoothing, compiled=compiled)
         n = cfg.matrix.shape[1]
         t_alloc = np.empty(args.samples)
         t_lp = np.empty(args.samples)
@@ -115,11 +126,13 @@ def main(argv=None) -> int:
             cost = lambda T: T.sum() + args.smoothing * np.abs(T - prev[k]).sum()  # noqa: E731
             worst_gap = max(worst_gap, abs(cost(thrust[k]) - cost(T_lp)) / cfg.t_max_n)
         ma, ml = np.median(t_alloc) * 1e6, np.median(t_lp) * 1e6
-        print(f"{kind:<8} {ma:13.1f} {ml:11.1f} {ml / ma:7.1f} {ma / anchor:9.0f} "
+        label = f"{kind} ({'numba' if compiled else 'numpy'})"
+        print(f"{label:<16} {ma:13.1f} {ml:11.1f} {ml / ma:7.1f} {ma / anchor:9.0f} "
               f"{pivots.mean():12.2f} "
               f"{pivots.max():10d} {other:21d}   (objective gap vs linprog "
               f"{worst_gap:.1e} t_max)")
-    print(f"paper (Sec. 7): ~{PAPER_US:.0f} us per solve; issue goal: median <= {GOAL_US:.0f} us")
+    print(f"paper (Sec. 7): ~{PAPER_US:.0f} us per solve; goals: median <= {GOAL_US:.0f} us, "
+          f"ratio >= {GOAL_RATIO:.0f}x cold linprog (compiled)")
     return 0
 
 
