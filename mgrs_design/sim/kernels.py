@@ -71,7 +71,7 @@ def _ctl_step(ctl, y, u):    # pragma: no cover  (typed by the overload below)
     raise NotImplementedError
 
 
-@overload(_ctl_step)
+@overload(_ctl_step, inline="always")
 def _ctl_step_impl(ctl, y, u):
     if isinstance(ctl[0], types.ExternalFunctionPointer):
         def step_c(ctl, y, u):          # u = C x + D y, x <- A x + B y in the C header
@@ -97,7 +97,7 @@ def _alloc(alloc, F, out):   # pragma: no cover
     raise NotImplementedError
 
 
-@overload(_alloc)
+@overload(_alloc, inline="always")
 def _alloc_impl(alloc, F, out):
     if isinstance(alloc, (types.NoneType, types.Omitted)):
         def none(alloc, F, out):
@@ -145,7 +145,7 @@ def euler_rates(th, ph, ps, wx, wy, wz, n):
 _euler_rates = njit(cache=True)(euler_rates)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _remainder(s, n, jx, jy, jz, a12, a21, a30, a41, a45, a54, g):
     """:meth:`.truth.AttitudeRemainder.__call__`, same expressions in the same order."""
     th, ph, ps, wx, wy, wz = s[0], s[1], s[2], s[3], s[4], s[5]
@@ -184,7 +184,7 @@ def _tidal(R, n2, x0, x1, x2):
             R[2, 0] * t0 + R[2, 1] * t1 + R[2, 2] * t2)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _coupling(s, torque, rv, f, n, jx, jy, jz, re, a, fb, R):
     """:meth:`.truth.TranslationCoupling.__call__`, same expressions in the same order."""
     th, ph, ps, wx, wy, wz = s[0], s[1], s[2], s[3], s[4], s[5]

@@ -65,7 +65,7 @@ def make_state(A, M, c, row, basis0, S_inv, S_shift, S_members, S_G, *, lo, hi, 
             np.zeros((_WORK_ROWS, N + m)), np.zeros(N, dtype=np.bool_))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _reduced_costs(c, basis, G, d):
     N = c.shape[0]
     m = basis.shape[0]
@@ -103,7 +103,7 @@ def reset_state(A, M, c, row, basis, basis0, G, d, t_prev, u, x, S_inv, S_shift,
     _set_basis(M, c, basis, G, d, ipar)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _crash(Fs, tp, basis, G, S_inv, S_shift, S_members, S_G, fpar, TS):
     """The OPT basis for this command (see ``Allocator._crash``); False when none fits."""
     K, m = S_shift.shape
@@ -133,7 +133,7 @@ def _crash(Fs, tp, basis, G, S_inv, S_shift, S_members, S_G, fpar, TS):
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _start(b, u, beta, x, xB, at_upper, Fs, tp, M, c, basis, G, d, S_inv, S_shift, S_members,
            S_G, fpar, ipar, use_crash, TS):
     """Nonbasics at the bounds their reduced costs point to, with the crash and p/q swaps.
@@ -194,7 +194,7 @@ def _start(b, u, beta, x, xB, at_upper, Fs, tp, M, c, basis, G, d, S_inv, S_shif
         crash = False
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _solve(b, u, x, Fs, tp, M, c, basis, G, d, S_inv, S_shift, S_members, S_G, fpar, ipar,
            work, at_upper):
     """One warm-started solve: 0 optimal (``x`` set), 1 pivot bound, 2 infeasible."""
@@ -338,7 +338,7 @@ def _solve(b, u, x, Fs, tp, M, c, basis, G, d, S_inv, S_shift, S_members, S_G, f
     return 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _max_residual(A, T, Fs):
     m, n = A.shape
     err = 0.0
