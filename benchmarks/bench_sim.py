@@ -15,7 +15,8 @@ the NumPy reference allocator) is timed on a shorter run and reported per step.
 
 Run after ``make designs``:
 ``.venv/bin/python benchmarks/bench_sim.py [--hours H] [--controller json|c|both]
-[--reference-hours H] [--designs DIR]``.
+[--reference-hours H] [--repeats N] [--designs DIR]``; each figure is the best of N repeats
+(loop and anchor alike: the shared machine's load only ever adds time).
 """
 
 from __future__ import annotations
@@ -67,18 +68,21 @@ def bench_one(kind, args, mission, truth, cfg) -> None:
     first_ideal, _ = _timed(lambda: run(warm_h, None))
     again, _ = _timed(lambda: run(warm_h, Allocator(cfg, smoothing=0.1)))
     once = max(first_alloc - again, 0.0) + max(first_ideal - again, 0.0)
-    full, res = _timed(lambda: run(args.hours, Allocator(cfg, smoothing=0.1)))
-    ideal, _ = _timed(lambda: run(args.hours, None))
+    full, ideal, t_anchor = np.inf, np.inf, np.inf
+    nz = 9 + 9 + sum(c.matrices[0].shape[0] for c in load_controllers(
+        args.designs, mission, kind="json", root=".").values())
+    for _ in range(args.repeats):      # best of the repeats: the least disturbed by the load
+        t, res = _timed(lambda: run(args.hours, Allocator(cfg, smoothing=0.1)))
+        full = min(full, t)
+        ideal = min(ideal, _timed(lambda: run(args.hours, None))[0])
+        t_anchor = min(t_anchor, anchor(res.force_cmd.shape[0], nz, np.random.default_rng(0)))
     steps = res.force_cmd.shape[0]
     ref_steps = int(round(args.reference_hours * 36000))
     ref, ref_res = _timed(lambda: run(args.reference_hours, Allocator(
         cfg, smoothing=0.1, compiled=False), compiled=False))
     t_alloc = float(np.sum(res.allocation_times_s))
-    nz = 9 + 9 + sum(c.matrices[0].shape[0] for c in load_controllers(
-        args.designs, mission, kind="json", root=".").values())
-    t_anchor = anchor(steps, nz, np.random.default_rng(0))
     print(f"== controller {kind}: simulated {args.hours:g} h ({steps} drag-free steps), "
-          f"loop {res.extra['loop']}")
+          f"loop {res.extra['loop']}, best of {args.repeats}")
     print(f"loop + allocation  {full:7.2f} s   real-time factor {sim_s / full:7.0f}   "
           f"loop / anchor = {full / t_anchor:.2f} (goal <= {GOAL_RATIO:g}; compile/load "
           f"excluded)")
@@ -99,6 +103,7 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--hours", type=float, default=8.0)
     p.add_argument("--reference-hours", type=float, default=0.25)
+    p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--controller", choices=("json", "c", "both"), default="both")
     p.add_argument("--designs", default="designs")
     args = p.parse_args(argv)
