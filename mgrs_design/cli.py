@@ -130,6 +130,12 @@ def _exit_now(status: int) -> None:  # pragma: no cover - ends the process
     """Flush and leave with ``status`` at once. CPython remembers a Ctrl-C that interrupted an
     embedded ``PyRun_*`` call (some extension modules import code that way) and then ends the
     process by SIGINT itself, whatever status ``sys.exit`` asked for; this bypasses that."""
+    util = sys.modules.get("multiprocessing.util")
+    if util is not None:    # unlink the worker pool's semaphores (else the resource tracker
+        try:                # warns of "leaked semaphore objects" after the one line)
+            util._run_finalizers(0)
+        except BaseException:
+            pass
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()

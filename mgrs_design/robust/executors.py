@@ -78,12 +78,15 @@ def _stop_pool(pool) -> None:
     """Cancel the queued chunks and end the workers now (a Ctrl-C must not wait for a chunk
     of slow samples to finish; the workers ignore SIGINT, so they are terminated by SIGTERM:
     ``terminate_workers`` where Python has it, else each worker process)."""
-    pool.shutdown(wait=False, cancel_futures=True)
     if hasattr(pool, "terminate_workers"):          # Python >= 3.14
         pool.terminate_workers()
-    else:
-        for proc in list((getattr(pool, "_processes", None) or {}).values()):
-            proc.terminate()
+        return
+    workers = list((getattr(pool, "_processes", None) or {}).values())  # shutdown clears it
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in workers:
+        proc.terminate()
+    for proc in workers:
+        proc.join()
     pool.shutdown(wait=True)
 
 
