@@ -53,3 +53,50 @@ def test_brief_sigint_during_mc_workers_ends_them_and_exits_130(tmp_path, delay_
     lines = without_progress(err)
     assert len(lines) == 1 and "interrupted" in lines[0], lines
     assert waited < 30, f"the workers held the output open for {waited:.0f} s after Ctrl-C"
+
+
+def _children_of(pid: int) -> list[int]:
+    out = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                out.append(int(entry.name))
+    return out
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads /proc")
+def test_mc_workers_end_when_the_parent_is_killed(tmp_path):
+    """SIGKILL gives the parent no chance to end its workers: they must notice and end
+    themselves (measured before: two orphaned workers still computing 12 minutes later)."""
+    shutil.copytree(REPO / "weights", tmp_path / "weights")
+    shutil.copytree(REPO / "designs", tmp_path / "designs", ignore=shutil.ignore_patterns("mc"))
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "mgrs_design", "mc", "--loop", "drag-free", "--samples", "2000",
+         "--jobs", "2", "--no-figures", "--root", str(tmp_path), "--out", str(tmp_path / "out")],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env, cwd=tmp_path,
+        start_new_session=True)
+    workers: list[int] = []
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and len(workers) < 2:
+        time.sleep(0.5)
+        workers = [c for c in _children_of(proc.pid)
+                   if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes()]
+    if proc.poll() is not None:
+        pytest.skip("the run ended before its workers were seen")
+    assert workers, "no worker processes seen"
+    proc.kill()
+    proc.wait()
+    deadline = time.monotonic() + 20
+    alive = workers
+    while alive and time.monotonic() < deadline:
+        time.sleep(0.5)
+        alive = [w for w in workers if Path(f"/proc/{w}").exists()
+                 and "Z" not in (Path(f"/proc/{w}/stat").read_text().rsplit(")", 1)[1].split()[0])]
+    for w in alive:
+        os.kill(w, signal.SIGKILL)
+    assert not alive, f"workers {alive} outlived their killed parent"

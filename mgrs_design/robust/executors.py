@@ -10,6 +10,7 @@ chunk is evaluated by the same pure function with single-threaded BLAS, so ``--j
 from __future__ import annotations
 
 import contextlib
+import os
 import sys
 
 from threadpoolctl import threadpool_limits
@@ -44,12 +45,29 @@ def chunk_bounds(count: int, size: int = CHUNK_SIZE) -> list[tuple[int, int]]:
     return [(a, min(a + size, count)) for a in range(0, count, size)]
 
 
-def _ignore_sigint() -> None:
+def _ignore_sigint(parent: int | None = None) -> None:
     """Worker initializer: Ctrl-C reaches the whole process group, but only the parent acts on
-    it (it cancels the queued chunks); a worker interrupted mid-chunk would only add tracebacks."""
+    it (it cancels the queued chunks and ends the workers); a worker interrupted mid-chunk
+    would only add tracebacks. With ``parent`` (its pid), a daemon thread also ends the worker
+    when that parent is gone, killed by SIGTERM or SIGKILL without the chance to end it (a
+    pool's workers hold both ends of their call queue, so they would wait on it forever)."""
     import signal
+    import threading
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if parent is not None:
+        threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
+
+
+def _exit_with_parent(parent: int, period_s: float = 1.0) -> None:
+    """End this process (status 1) once its parent ``parent`` has gone (checked every
+    ``period_s``: the process is then adopted by another one)."""
+    import os
+    import time
+
+    while os.getppid() == parent:
+        time.sleep(period_s)
+    os._exit(1)
 
 
 @contextlib.contextmanager
@@ -154,7 +172,8 @@ def run_chunks(family: ClosedLoopFamily, samples: Samples, *, executor: str = "l
             import multiprocessing as mp
 
             pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"),
-                                          initializer=_ignore_sigint)
+                                          initializer=_ignore_sigint,
+                                          initargs=(os.getpid(),))
             try:
                 with _sigint_blocked():
                     futs = {pool.submit(_evaluate_chunk, family, samples[a:b], options): k
@@ -226,7 +245,8 @@ def map_chunks(fn, shared, count: int, *, executor: str = "local", jobs: int = 1
         import multiprocessing as mp
 
         pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"),
-                                      initializer=_ignore_sigint)
+                                      initializer=_ignore_sigint,
+                                      initargs=(os.getpid(),))
         try:
             with _sigint_blocked():
                 futs = [pool.submit(_map_chunk, fn, shared, a, b) for (a, b) in bounds]
