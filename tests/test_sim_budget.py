@@ -124,8 +124,8 @@ def test_budget_command_every_source_agrees(tmp_path, capsys):
     rep = json.loads(capsys.readouterr().out)
     assert code == 0 and rep["agreed"], rep["agreement"]
     assert rep["false_fail_probability"] < 0.01
-    assert sorted(p.name for p in (tmp_path / "b").iterdir()) == [
-        "budget.json", "budget_x.png", "budget_y.png", "budget_z.png"]
+    assert sorted(p.name for p in (tmp_path / "b").iterdir()) == [   # one atomic output set
+        "SHA256SUMS", "budget.json", "budget_x.png", "budget_y.png", "budget_z.png"]
 
 
 def test_budget_command_too_short_a_run_is_one_line(capsys, tmp_path):
