@@ -22,8 +22,10 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--naive", type=int, default=20, help="naive-loop subset size")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--model-samples", type=int, default=200,
+    ap.add_argument("--model-samples", type=int, default=400,
                     help="samples of the uncertainty-model run (all 20 parameters)")
+    ap.add_argument("--model-only", action="store_true",
+                    help="only the uncertainty-model comparison (skip the Sec. 6.2 box run)")
     args = ap.parse_args(argv)
 
     from mgrs_design.artifact.io import read_design
@@ -34,6 +36,9 @@ def main(argv=None) -> int:
 
     inp = load_inputs("drag_free")
     design = read_design("designs/drag_free.json")
+    if args.model_only:
+        _uncertainty_model(inp, design, args)
+        return 0
     box = rb.box_from_mission(inp.mission)
     samples = rb.draw_samples(box, args.samples, args.seed)
 
@@ -69,53 +74,101 @@ def main(argv=None) -> int:
 
 
 def _uncertainty_model(inp, design, args) -> None:
-    """The same comparison over the ``[uncertainty]`` model (20 parameters, 93 states): the
-    ``mc`` engine (stability and certified ||N||inf only, the figure this benchmark is about)
-    against the naive loop (perturbed plant rebuilt by python-control, poles, linfnorm)."""
+    """The same comparison over the ``[uncertainty]`` model (20 parameters, 93 states).
+
+    1. Certified ``||N||inf`` (the figure of merit of this benchmark): the ``mc`` engine
+       (stability and the certified norm of :func:`~mgrs_design.robust.loop_mc.certified_hinf`,
+       the shared :class:`~mgrs_design.robust.sample_engine.Engine` built inside the timed
+       region) against the naive loop (perturbed plant rebuilt by python-control, poles,
+       ``control.linfnorm``).
+    2. The full per-sample work of ``mgrs-design mc`` (norm, disk and delay margins, in-band
+       index: :func:`~mgrs_design.robust.loop_mc.evaluate_samples`) against the same naive loop
+       plus ``control.disk_margins``, the delay margin and the in-band index from
+       python-control frequency responses.
+    """
+    import math
+    import warnings
+
     import control as ct
 
+    from mgrs_design.commands.mc import _loop_mc
+    from mgrs_design.performance import in_band_index
     from mgrs_design.robust.executors import map_chunks
-    from mgrs_design.robust.loop_mc import default_omega, draw_deltas
-    from mgrs_design.robust.loop_robustness import LoopModel
-    from mgrs_design.robust.perturbed import (closed_loop_lft, perturbed_closed_loop,
-                                              physical_lft)
-    from mgrs_design.robust.uncertainty import load_uncertainty, parameter_space
+    from mgrs_design.robust.loop_mc import engine_for, evaluate_samples
+    from mgrs_design.robust.loop_robustness import delay_margin
+    from mgrs_design.robust.perturbed import perturbed_closed_loop, perturbed_physical_plant
+    from mgrs_design.robust.uncertainty import load_uncertainty
 
-    space = parameter_space("drag_free", inp.mission, load_uncertainty(inp.mission.source))
+    unc = load_uncertainty(inp.mission.source)
+    mc = _loop_mc("drag_free", inp.mission, unc, inp.weights, design, args.model_samples,
+                  args.seed, 1e-4)
+    space = mc.model.closed.coords.space
     K = design.K.abcd()
-    cl = closed_loop_lft("drag_free", inp.mission, inp.weights, space, K)
-    model = LoopModel("drag_free", cl, physical_lft("drag_free", inp.mission, space), K)
-    deltas = draw_deltas(len(space.names), args.model_samples, args.seed)
-    omega = default_omega(model)
+    deltas = mc.deltas
     t0 = time.perf_counter()
-    hinf = np.concatenate(map_chunks(_certified_chunk, (cl, deltas, omega), len(deltas),
+    eng = engine_for(mc)
+    t_eng = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    hinf = np.concatenate(map_chunks(_certified_chunk, (eng, deltas, mc.rtol), len(deltas),
                                      jobs=args.jobs, chunk_size=50))
-    t_fast = time.perf_counter() - t0
+    t_fast = time.perf_counter() - t0 + t_eng
     sub = deltas[: args.naive]
     t0 = time.perf_counter()
     ref = []
     for d in sub:
         N = perturbed_closed_loop("drag_free", inp.mission, inp.weights, space, K,
-                                  cl.coords.physical(d))
+                                  mc.model.closed.coords.physical(d))
         assert np.max(N.poles().real) < 0
         ref.append(float(ct.linfnorm(N)[0]))
     t_naive = (time.perf_counter() - t0) / len(sub)
     err = float(np.max(np.abs(hinf[: len(sub)] - ref) / np.array(ref)))
-    print(f"uncertainty model ({len(space.names)} parameters, {cl.A.shape[0]} states): "
-          f"engine {t_fast / len(deltas) * 1e3:.1f} ms/sample ({len(deltas)} samples, --jobs "
-          f"{args.jobs}), naive {t_naive * 1e3:.1f} ms/sample ({len(sub)} samples): ratio "
-          f"{t_naive * len(deltas) / t_fast:.1f}; max |engine - naive| / naive {err:.1e}")
+    print(f"uncertainty model ({len(space.names)} parameters, {mc.model.closed.A.shape[0]} "
+          f"states), certified ||N||inf: engine {t_fast / len(deltas) * 1e3:.2f} ms/sample "
+          f"({len(deltas)} samples, --jobs {args.jobs}, engine setup {t_eng:.2f} s included), "
+          f"naive {t_naive * 1e3:.1f} ms/sample ({len(sub)} samples): ratio "
+          f"{t_naive * len(deltas) / t_fast:.1f} (goal >= 20); max |engine - naive| / naive "
+          f"{err:.1e} (rtol {mc.rtol:g})")
+
+    t0 = time.perf_counter()
+    full = np.concatenate(map_chunks(evaluate_samples, mc, len(deltas), jobs=args.jobs,
+                                     chunk_size=50))
+    t_full = time.perf_counter() - t0
+    w = mc.omega[mc.omega > 0]
+    sub = deltas[: max(args.naive // 2, 1)]
+    t0 = time.perf_counter()
+    for d in sub:
+        theta = mc.model.closed.coords.physical(d)
+        N = perturbed_closed_loop("drag_free", inp.mission, inp.weights, space, K, theta)
+        assert np.max(N.poles().real) < 0
+        ct.linfnorm(N)
+        G = perturbed_physical_plant("drag_free", inp.mission, space, theta)
+        m, ny = K[2].shape[0], K[1].shape[1]
+        L = -ct.ss(*K) * ct.ss(G.A, G.B[:, :m], G.C[-ny:], G.D[-ny:, :m])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ct.disk_margins(L, w)
+        delay_margin(L, w)
+        in_band_index(lambda f: np.moveaxis(N(2j * math.pi * f), 2, 0), list(mc.z_rows),
+                      list(mc.row_names), mc.band_hz, weight=mc.weight,
+                      points_per_decade=mc.in_band_points_per_decade)
+    t_naive_full = (time.perf_counter() - t0) / len(sub)
+    print(f"full mc sample (norm, disk and delay margins, in-band index): engine "
+          f"{t_full / len(deltas) * 1e3:.2f} ms/sample (--jobs {args.jobs}), naive "
+          f"{t_naive_full * 1e3:.1f} ms/sample ({len(sub)} samples): ratio "
+          f"{t_naive_full * len(deltas) / t_full:.1f}; "
+          f"{int(np.sum(full['meets']))}/{len(deltas)} samples meet every requirement")
 
 
 def _certified_chunk(shared, a, b):
     from mgrs_design.robust.loop_mc import certified_hinf
 
-    cl, deltas, omega = shared
+    eng, deltas, rtol = shared
+    cl = eng.closed
     out = np.full(b - a, np.inf)
     for k in range(a, b):
         A, B, C, D = cl.at(deltas[k])
         if np.max(np.linalg.eigvals(A).real) < 0:
-            out[k - a] = certified_hinf(A, B, C, D, omega)[0]
+            out[k - a] = certified_hinf(A, B, C, D, eng, deltas[k][cl.index], rtol=rtol)[0]
     return out
 
 

@@ -5,15 +5,19 @@ For every sample (normalized parameters ``delta`` drawn uniformly in ``[-1, 1]^p
 closed loop ``N(delta) = F_u(N_aug, Delta)`` of :class:`~.perturbed.ClosedLoopLft` gives
 
 * closed-loop stability (eigenvalues of ``A(delta)``);
-* the certified ``||N||inf``: a grid sweep and a bounded golden-section refinement give a value
-  actually attained (a lower bound), then ONE Hamiltonian imaginary-axis test at
-  ``(1 + rtol)`` times it certifies the upper end of the bracket (Boyd, Balakrishnan and Kabamba
-  1989); a crossing raises the lower bound at the crossing frequencies (Bruinsma and Steinbuch
-  1990) and the test repeats, at most ``max_tests`` times, then the full
-  :func:`mgrs_design.hinf.norm.linf_norm` decides;
-* the balanced multivariable disk margin at the plant input and the common delay margin (see
-  :func:`~.loop_robustness.sample_metrics`);
-* the in-band performance index of :func:`mgrs_design.performance.in_band_index`.
+* the certified ``||N||inf`` (:func:`certified_hinf`): the grid sweep of the shared
+  :class:`~.sample_engine.Engine` locates the peak, a bounded parabolic refinement by direct
+  solves gives a value actually attained (the lower bound), then ONE Hamiltonian
+  imaginary-axis test at ``(1 + rtol)`` times it certifies the upper end of the bracket (Boyd,
+  Balakrishnan and Kabamba 1989) with the Bruinsma and Steinbuch (1990) sign check of its
+  candidate crossings; a check point above the level raises the lower bound and the test
+  repeats (at most three), then the full :func:`mgrs_design.hinf.norm.linf_norm` decides;
+* the balanced multivariable disk margin at the plant input and the common delay margin, from
+  the loop gain ``L(j w) = -K(j w) G(j w)`` on the positive part of the grid
+  (:func:`~.sample_engine.disk_margin_from_loop`,
+  :func:`~.loop_robustness.delay_margin_response`);
+* the in-band performance index of :func:`mgrs_design.performance.in_band_index` (its rows of
+  ``N(delta)`` from the LFT of the shared in-band response).
 
 The requirements a sample must meet: stable, ``||N||inf < 1``, disk margin ``alpha >=
 [margins] disk_input_alpha`` and delay margin ``>= [margins] delay_margin_samples`` controller
@@ -23,20 +27,20 @@ samples.
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 
-import control as ct
 import numpy as np
-import scipy.optimize as so
+import scipy.linalg as sla
 
 from ..hinf.norm import linf_norm
 from ..linsys import freqresp_arrays
-from ..linsys.hamiltonian import hamiltonian, imaginary_axis_frequencies
 from ..performance import in_band_index
-from .loop_robustness import LoopModel, _loop_gain, delay_margin, frequency_grid
+from .loop_robustness import LoopModel, delay_margin_response, frequency_grid
+from .sample_engine import (build_engine, certify_level, disk_margin_from_loop, lft_response,
+                            lft_rows_response, refine_peak)
 
 __all__ = ["Requirements", "LoopMc", "draw_deltas", "certified_hinf", "evaluate_samples",
+           "engine_for",
            "FIELDS", "summarize_loop", "metrics_csv", "default_omega"]
 
 FIELDS = ("stable", "spectral_abscissa", "hinf", "hinf_lower", "peak_rad_s", "disk_alpha",
@@ -75,68 +79,81 @@ def draw_deltas(nparam: int, count: int, seed: int) -> np.ndarray:
     return rng.uniform(-1.0, 1.0, size=(count, nparam))
 
 
-def _sigma(A, B, C, D, w) -> np.ndarray:
-    N = freqresp_arrays(A, B, C, D, 1j * np.atleast_1d(np.asarray(w, dtype=float)))
-    return np.linalg.svd(N, compute_uv=False)[..., 0]
+def engine_for(mc: LoopMc):
+    """The :class:`~.sample_engine.Engine` of ``mc`` (sweep grid ``mc.omega``, margins on its
+    positive part, the in-band grid of :func:`mgrs_design.performance.in_band_index`)."""
+    grid = {}
+
+    def record(f):
+        grid["f"] = np.asarray(f, dtype=float)
+        return np.zeros((grid["f"].size, len(mc.z_rows), 1))
+
+    in_band_index(record, list(range(len(mc.z_rows))), list(mc.row_names), mc.band_hz,
+                  weight=mc.weight, points_per_decade=mc.in_band_points_per_decade)
+    return build_engine(mc.model.closed, mc.model.K, mc.omega, rows=mc.z_rows,
+                        f_band=grid["f"])
 
 
-def certified_hinf(A, B, C, D, omega, *, rtol: float = 1e-4, max_tests: int = 4
-                   ) -> tuple[float, float, float]:
-    """``(upper, lower, w_peak)`` with ``lower <= ||N||inf <= upper = (1 + rtol) lower``.
+def certified_hinf(A, B, C, D, eng, d, *, rtol: float = 1e-4) -> tuple[float, float, float]:
+    """``(upper, lower, w_peak)`` with ``lower <= ||N||inf <= upper = (1 + rtol) lower_0``.
 
-    ``lower`` is a value of ``sigma_max(N(j w_peak))`` (attained); ``upper`` is certified by a
-    Hamiltonian test without imaginary-axis eigenvalue. ``N`` must be stable.
+    ``A, B, C, D`` is the stable sample ``N(delta)`` in the coordinates of ``eng.closed`` and
+    ``d = delta[eng.closed.index]``. The grid of ``eng`` (the LFT of the shared ``N_aug(j w)``)
+    locates the peak, :func:`~.sample_engine.refine_peak` refines it by direct solves on the
+    sample's own realization (``lower`` is a value of ``sigma_max(N(j w_peak))``, attained),
+    and :func:`~.sample_engine.certify_level` certifies ``upper`` by one Hamiltonian test (a
+    few at most); failing that, :func:`mgrs_design.hinf.norm.linf_norm` decides.
     """
-    w = np.asarray(omega, dtype=float)
-    s = _sigma(A, B, C, D, w)
-    i = int(np.argmax(s))
-    lower, peak = float(s[i]), float(w[i])
-    if 0 < i < w.size - 1 and w[i - 1] > 0:
-        res = so.minimize_scalar(lambda x: -float(_sigma(A, B, C, D, [math.exp(x)])[0]),
-                                 bounds=(math.log(w[i - 1]), math.log(w[i + 1])),
-                                 method="bounded", options={"xatol": 1e-4, "maxiter": 40})
-        if -res.fun > lower:
-            lower, peak = float(-res.fun), float(math.exp(res.x))
+    s = np.linalg.svd(lft_response(eng.Naug, eng.closed.n_delta, d), compute_uv=False)[:, 0]
+    hess = sla.hessenberg(A, calc_q=True)
+
+    def sig(w):
+        N = freqresp_arrays(A, B, C, D, 1j * np.asarray(w, dtype=float), hess=hess)
+        return np.linalg.svd(N, compute_uv=False)[:, 0]
+
+    lower, peak = refine_peak(sig, eng.omega, s, int(np.argmax(s)), ftol=rtol / 10)
     d0 = float(np.linalg.norm(D, 2)) if D.size else 0.0
     if d0 > lower:
         lower, peak = d0, math.inf
-    for _ in range(max_tests):
-        gamma = (1.0 + rtol) * lower
-        H = hamiltonian(A, B, C, D, gamma)
-        if H is not None:
-            f = imaginary_axis_frequencies(H)
-            if f.size == 0:
-                return gamma, lower, peak
-            sf = _sigma(A, B, C, D, f)
-            j = int(np.argmax(sf))
-            if sf[j] <= lower:          # candidates within the tolerance but not above: let
-                break                   # the full algorithm decide
-            lower, peak = float(sf[j]), float(f[j])
-        else:
-            break
+    res = certify_level(A, B, C, D, lower, peak, sig, rtol=rtol)
+    if res is not None:
+        return res[0], res[1], res[2]
     g, wp = linf_norm(A, B, C, D, rtol=rtol / 2)
     lower = max(lower, float(g))
     return (1.0 + rtol) * lower, lower, float(wp) if float(g) >= lower else peak
 
 
-def _one(mc: LoopMc, delta) -> tuple:
+def _one(mc: LoopMc, eng, delta) -> tuple:
     model = mc.model
-    A, B, C, D = model.closed.at(delta)
+    cl = eng.closed
+    A, B, C, D = cl.at(delta)
     absc = float(np.max(np.linalg.eigvals(A).real))
     if not absc < 0:
         return (False, absc, math.inf, math.inf, math.nan, 0.0, 0.0, math.nan, False)
-    hi, lo, wpk = certified_hinf(A, B, C, D, mc.omega, rtol=mc.rtol)
-    L = _loop_gain(model, delta)
-    w = mc.omega[mc.omega > 0]
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        dm = float(np.min(ct.disk_margins(L, w)[0]))
-    dmg = delay_margin(L, w)
-    idx = in_band_index(lambda f: freqresp_arrays(A, B, C, D, 2j * math.pi * f),
-                        list(mc.z_rows), list(mc.row_names), mc.band_hz, weight=mc.weight,
+    d = np.asarray(delta, dtype=float)[cl.index]
+    hi, lo, wpk = certified_hinf(A, B, C, D, eng, d, rtol=mc.rtol)
+    # the loop gain at the plant input, L = -K G, from the 15-state physical part
+    M = model.physical.S(delta)
+    n, m, ny = model.physical.nstates, model.K[2].shape[0], model.K[1].shape[1]
+    Gjw = freqresp_arrays(M[:n, :n], M[:n, n:n + m], M[n:, :n][-ny:], M[n:, n:][-ny:, :m],
+                          1j * eng.w_margin)
+    Ljw = -eng.Kjw @ Gjw
+    dm = disk_margin_from_loop(Ljw)
+    dmg = delay_margin_response(Ljw, eng.w_margin)
+    r = cl.n_delta
+    nrows = len(mc.z_rows)
+
+    def rows_response(f):
+        f = np.asarray(f, dtype=float)
+        if f.shape == eng.f_band.shape and np.array_equal(f, eng.f_band):
+            return lft_rows_response(eng.Nband, r, d)
+        return freqresp_arrays(A, B, C[list(mc.z_rows)], D[list(mc.z_rows)], 2j * math.pi * f)
+
+    idx = in_band_index(rows_response, list(range(nrows)),
+                        [mc.row_names[i] for i in mc.z_rows], mc.band_hz, weight=mc.weight,
                         points_per_decade=mc.in_band_points_per_decade)["in_band_index"]
-    r = mc.requirements
-    meets = hi < r.hinf_max and dm >= r.disk_alpha_min and dmg >= r.delay_margin_min_s
+    req = mc.requirements
+    meets = hi < req.hinf_max and dm >= req.disk_alpha_min and dmg >= req.delay_margin_min_s
     return (True, absc, hi, lo, wpk, dm, dmg, float(idx), bool(meets))
 
 
@@ -144,8 +161,9 @@ def evaluate_samples(mc: LoopMc, a: int, b: int) -> np.ndarray:
     """The metrics of samples ``a .. b - 1`` as a structured array with :data:`FIELDS`."""
     dtype = [(f, bool if f in ("stable", "meets") else float) for f in FIELDS]
     out = np.zeros(b - a, dtype=dtype)
+    eng = engine_for(mc)
     for k in range(a, b):
-        out[k - a] = _one(mc, mc.deltas[k])
+        out[k - a] = _one(mc, eng, mc.deltas[k])
     return out
 
 

@@ -33,7 +33,8 @@ from .perturbed import ClosedLoopLft, PhysicalLft
 
 __all__ = [
     "LoopModel", "SampleMetrics", "sample_metrics", "WorstCase", "worst_case", "Certificate",
-    "certify", "certify_complex", "frequency_grid", "delay_margin", "METHOD_COMPLEX",
+    "certify", "certify_complex", "frequency_grid", "delay_margin", "delay_margin_response",
+    "METHOD_COMPLEX",
 ]
 
 
@@ -91,7 +92,14 @@ def delay_margin(L: ct.StateSpace, omega) -> float:
     w = w[w > 0]
     H = L(1j * w)
     H = H.reshape(L.noutputs, L.ninputs, -1) if H.ndim == 3 else H.reshape(1, 1, -1)
-    lam = np.array([np.linalg.eigvals(H[:, :, i]) for i in range(w.size)])   # (F, m)
+    return delay_margin_response(np.moveaxis(H, 2, 0), w)
+
+
+def delay_margin_response(Ljw: np.ndarray, w: np.ndarray) -> float:
+    """:func:`delay_margin` from the loop's response ``Ljw`` (shape ``(F, m, m)``) on the
+    positive grid ``w`` (rad/s)."""
+    w = np.asarray(w, dtype=float)
+    lam = np.linalg.eigvals(Ljw)                                              # (F, m)
     best = math.inf
     mag = np.abs(lam)
     for j in range(lam.shape[1]):
