@@ -186,3 +186,44 @@ def test_sample_metrics_match_the_direct_paths(loops):
                             list(mc.row_names), mc.band_hz, weight=mc.weight,
                             points_per_decade=mc.in_band_points_per_decade)["in_band_index"]
         assert out["in_band_index"][k] == pytest.approx(idx, rel=1e-8)
+
+
+def test_refine_and_certify_reproduce_the_analytic_resonance_peak():
+    """Second-order lag w_n^2 / (s^2 + 2 zeta w_n s + w_n^2): the peak is
+    1 / (2 zeta sqrt(1 - zeta^2)) at w_n sqrt(1 - 2 zeta^2) (analytic). A coarse grid, the
+    parabolic refinement and one Hamiltonian test bracket it within rtol."""
+    from mgrs_design.robust.sample_engine import refine_peak
+
+    wn, zeta = 2.0, 0.05
+    A = np.array([[0.0, 1.0], [-wn ** 2, -2 * zeta * wn]])
+    B = np.array([[0.0], [wn ** 2]])
+    C = np.array([[1.0, 0.0]])
+    D = np.zeros((1, 1))
+    peak = 1.0 / (2 * zeta * math.sqrt(1 - zeta ** 2))
+
+    def sig(w):
+        return np.abs(_dense(A, B, C, D, w)[:, 0, 0])
+
+    w = np.concatenate([[0.0], np.geomspace(0.01, 100.0, 25)])
+    s = sig(w)
+    lower, wpk = refine_peak(sig, w, s, int(np.argmax(s)))
+    assert lower <= peak * (1 + 1e-12)
+    hi, lo, wp, tests = certify_level(A, B, C, D, lower, wpk, sig, rtol=1e-4)
+    assert lo <= peak * (1 + 1e-12) <= hi * (1 + 1e-12)
+    assert hi <= lo * (1 + 1e-4) * (1 + 1e-12)
+    assert wp == pytest.approx(wn * math.sqrt(1 - 2 * zeta ** 2), rel=1e-2)
+
+
+def test_certified_hinf_falls_back_to_the_full_iteration(loops, monkeypatch):
+    """When the Hamiltonian check does not certify (forced here), the full Bruinsma-Steinbuch
+    iteration decides, and the bracket still contains AB13DD's value."""
+    import mgrs_design.robust.loop_mc as loop_mc
+
+    mc, eng, _ = loops["pitch"]
+    cl = eng.closed
+    delta = mc.deltas[1]
+    A, B, C, D = cl.at(delta)
+    monkeypatch.setattr(loop_mc, "certify_level", lambda *a, **k: None)
+    hi, lo, _ = loop_mc.certified_hinf(A, B, C, D, eng, delta[cl.index], rtol=mc.rtol)
+    ref = float(ct.linfnorm(ct.ss(A, B, C, D))[0])
+    assert lo <= ref * (1 + 1e-9) and ref <= hi * (1 + 1e-9)
