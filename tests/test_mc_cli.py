@@ -144,3 +144,20 @@ def test_mc_unreachable_scheduler_exits_2(capsys):
                "/nonexistent/never"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "--scheduler" in err[0]
+
+
+def test_mc_search_reports_a_certified_worst_case_at_least_the_worst_sample(tmp_path, capsys):
+    """``--search``: the summary gains ``worst_case_search`` (every parameter, inside the box),
+    its norm is not below the worst sample's, and a norm >= 1 makes the run fail (exit 1)."""
+    rc, out = _run(tmp_path, "ws", "--json", "--no-figures", "--no-certificate", "--loop",
+                   "pitch", "--search")
+    s = json.loads(capsys.readouterr().out)
+    ws = s["worst_case_search"]
+    assert set(ws["parameters"]) == set(s["ranges"])
+    for name, v in ws["parameters"].items():
+        lo, hi = s["ranges"][name]
+        assert lo - 1e-12 * abs(lo) <= v <= hi + 1e-12 * abs(hi)
+    assert ws["hinf"] >= s["max_hinf"] * (1 - 1e-3)
+    assert rc == (0 if s["passed"] else 1)
+    if ws["hinf"] >= 1.0:
+        assert rc == 1 and not s["passed"]

@@ -227,3 +227,24 @@ def test_certified_hinf_falls_back_to_the_full_iteration(loops, monkeypatch):
     hi, lo, _ = loop_mc.certified_hinf(A, B, C, D, eng, delta[cl.index], rtol=mc.rtol)
     ref = float(ct.linfnorm(ct.ss(A, B, C, D))[0])
     assert lo <= ref * (1 + 1e-9) and ref <= hi * (1 + 1e-9)
+
+
+def test_worst_case_search_starts_from_the_worst_samples_and_climbs(loops):
+    """The search starts at the samples with the largest certified norm and ends no lower than
+    the grid peak at its best start (L-BFGS-B never accepts an ascent of -peak); its value is
+    certified (AB13DD inside the bracket at the reported point)."""
+    from mgrs_design.robust.loop_mc import worst_case_search
+
+    mc, eng, _ = loops["pitch"]
+    cl = eng.closed
+    metrics = evaluate_samples(mc, 0, len(mc.deltas))
+    res = worst_case_search(mc, metrics, starts=2, maxiter=5)
+    k = int(np.argmax(metrics["hinf"]))
+    assert res["start_indices"][0] == k
+    grid = lft_response(eng.Naug, cl.n_delta, mc.deltas[k][cl.index])
+    assert res["stable"] and res["hinf"] >= float(np.max(np.linalg.svd(grid, compute_uv=False)))
+    theta = np.array([res["parameters"][n] for n in cl.coords.space.names])
+    x = cl.coords.normalized(theta)
+    A, B, C, D = cl.at(x)
+    ref = float(ct.linfnorm(ct.ss(A, B, C, D))[0])
+    assert ref <= res["hinf"] * (1 + 1e-6)

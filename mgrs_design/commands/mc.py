@@ -5,7 +5,8 @@ closes the committed, verified design around every perturbed plant and reports p
 closed-loop stability, the certified ||N||inf, the in-band performance index, the balanced
 multivariable disk margin at the plant input and the delay margin against the ``[margins]``
 requirements; then a certificate over the whole box (a complex-mu upper bound on a refined
-frequency grid). Writes ``samples.csv``, ``summary.json`` and ``mc_<loop>.png`` under
+frequency grid); with ``--search``, a bounded local worst-case search of the box from the worst
+samples. Writes ``samples.csv``, ``summary.json`` and ``mc_<loop>.png`` under
 ``--out`` (default ``<root>/build/mc/<loop>``).
 
 Exit status: 0 every sample meets every requirement and the certificate holds, 1 otherwise,
@@ -49,6 +50,9 @@ def register(subparsers) -> None:
     p.add_argument("--out", default=None,
                    help=f"output directory (default <root>/{DEFAULT_OUT}); one sub-folder per loop")
     p.add_argument("--no-figures", action="store_true", help="do not draw the figures")
+    p.add_argument("--search", action="store_true",
+                   help="also run a bounded local worst-case search of the box from the worst "
+                        "samples (an attained value, a lower bound of the worst case)")
     p.add_argument("--no-certificate", action="store_true",
                    help="skip the mu certificate (then only the samples decide the exit status)")
     p.add_argument("--root", default=None, help="project folder (default: the nearest parent "
@@ -117,7 +121,8 @@ def run(args) -> int:
     from ..design import load_inputs
     from ..project import find_root
     from ..robust.executors import map_chunks
-    from ..robust.loop_mc import evaluate_samples, metrics_csv, summarize_loop
+    from ..robust.loop_mc import (evaluate_samples, metrics_csv, summarize_loop,
+                                  worst_case_search)
     from ..robust.loop_robustness import certify_complex, frequency_grid
     from ..robust.uncertainty import load_uncertainty
 
@@ -146,6 +151,9 @@ def run(args) -> int:
                    "design_inputs_sha256": design.inputs_sha256}
         summary.update(summarize_loop(mc, metrics, seed=args.seed))
         _stage(f"{loop}: {summary['requirements_met']:.4f} of the samples meet every requirement")
+        if args.search:
+            summary["worst_case_search"] = worst_case_search(mc, metrics)
+            _stage(f"{loop}: worst-case search ||N||inf {summary['worst_case_search']['hinf']}")
         if args.no_certificate:
             summary["certificate"] = None
         else:
@@ -153,7 +161,10 @@ def run(args) -> int:
             summary["certificate"] = cert.as_dict()
             _stage(f"{loop}: certificate peak mu_RS {cert.peak_mu_rs:.4g}, "
                    f"mu_RP {cert.peak_mu_rp:.4g}")
+        ws = summary.get("worst_case_search")
         ok = summary["requirements_met"] == 1.0 and (
+            ws is None or (ws["stable"] and ws["hinf"] is not None
+                           and ws["hinf"] < mc.requirements.hinf_max)) and (
             summary["certificate"] is None or (summary["certificate"]["robust_stability"]
                                                and summary["certificate"]["robust_performance"]))
         summary["passed"] = bool(ok)
@@ -194,6 +205,12 @@ def _print_text(s: dict, out: Path) -> None:
           f"(>= {s['requirements']['delay_margin_min_s']:.4g} s)")
     params = ", ".join(f"{k} {v:.4g}" for k, v in wc["parameters"].items())
     print(f"mc {loop}: worst sample #{wc['index']}: ||N||inf {_fmt(wc['hinf'])} at {params}")
+    ws = s.get("worst_case_search")
+    if ws is not None:
+        params = ", ".join(f"{k} {v:.4g}" for k, v in ws["parameters"].items())
+        print(f"mc {loop}: worst-case search ({ws['evaluations']} evaluations from samples "
+              f"{ws['start_indices']}): ||N||inf {_fmt(ws['hinf'])} (stable {ws['stable']}) at "
+              f"{params}")
     c = s["certificate"]
     if c is not None:
         print(f"mc {loop}: certificate ({c['method']}): robust stability {c['robust_stability']}"

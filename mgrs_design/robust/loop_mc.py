@@ -40,7 +40,7 @@ from .sample_engine import (build_engine, certify_level, disk_margin_from_loop, 
                             lft_rows_response, refine_peak)
 
 __all__ = ["Requirements", "LoopMc", "draw_deltas", "certified_hinf", "evaluate_samples",
-           "engine_for",
+           "engine_for", "worst_case_search",
            "FIELDS", "summarize_loop", "metrics_csv", "default_omega"]
 
 FIELDS = ("stable", "spectral_abscissa", "hinf", "hinf_lower", "peak_rad_s", "disk_alpha",
@@ -132,7 +132,7 @@ def _one(mc: LoopMc, eng, delta) -> tuple:
         return (False, absc, math.inf, math.inf, math.nan, 0.0, 0.0, math.nan, False)
     d = np.asarray(delta, dtype=float)[cl.index]
     hi, lo, wpk = certified_hinf(A, B, C, D, eng, d, rtol=mc.rtol)
-    # the loop gain at the plant input, L = -K G, from the 15-state physical part
+    # the loop gain at the plant input, L = -K G, from the physical part (15 states drag-free)
     M = model.physical.S(delta)
     n, m, ny = model.physical.nstates, model.K[2].shape[0], model.K[1].shape[1]
     Gjw = freqresp_arrays(M[:n, :n], M[:n, n:n + m], M[n:, :n][-ny:], M[n:, n:][-ny:, :m],
@@ -165,6 +165,63 @@ def evaluate_samples(mc: LoopMc, a: int, b: int) -> np.ndarray:
     for k in range(a, b):
         out[k - a] = _one(mc, eng, mc.deltas[k])
     return out
+
+
+def worst_case_search(mc: LoopMc, metrics: np.ndarray, *, starts: int = 3,
+                      maxiter: int = 30) -> dict:
+    """Seeded, bounded local search of the normalized box for the largest ``||N||inf``.
+
+    From each of the ``starts`` samples with the largest certified norm (``metrics`` from
+    :func:`evaluate_samples`), L-BFGS-B (finite-difference gradients, at most ``maxiter``
+    iterations, bounds ``[-1, 1]``) maximizes the grid peak of ``sigma_max`` (the engine's LFT
+    of the shared grid response: cheap, and a value attained at a grid frequency); an unstable
+    point scores ``1e300`` and ends the search. The best point is then certified by
+    :func:`certified_hinf`: the result is an attained value, a lower bound of the worst case
+    over the box (a local search of a non-convex function can miss the global maximum).
+
+    Returns
+    -------
+    dict
+        ``hinf`` (certified upper end; ``inf`` if unstable), ``stable``, ``evaluations``,
+        ``start_indices``, ``parameters`` (physical).
+    """
+    import scipy.optimize as so
+
+    eng = engine_for(mc)
+    cl = eng.closed
+    h = np.where(np.isfinite(metrics["hinf"]), metrics["hinf"], np.inf)
+    order = np.argsort(-h, kind="stable")[:max(int(starts), 1)]
+    count = 0
+    found = {"unstable": None}
+
+    def f(x):
+        nonlocal count
+        count += 1
+        A = cl.at(x)[0]
+        if not np.max(np.linalg.eigvals(A).real) < 0:
+            found["unstable"] = np.array(x, dtype=float)
+            return -1e300
+        N = lft_response(eng.Naug, cl.n_delta, np.asarray(x, dtype=float)[cl.index])
+        return -float(np.max(np.linalg.svd(N, compute_uv=False)[:, 0]))
+
+    best_x, best_f = mc.deltas[order[0]], math.inf
+    for k in order:
+        res = so.minimize(f, mc.deltas[k], method="L-BFGS-B",
+                          bounds=[(-1.0, 1.0)] * len(cl.coords.space.names),
+                          options={"maxiter": int(maxiter)})
+        if found["unstable"] is not None:
+            best_x = found["unstable"]
+            break
+        if res.fun < best_f:
+            best_x, best_f = np.asarray(res.x, dtype=float), float(res.fun)
+    A, B, C, D = cl.at(best_x)
+    stable = bool(np.max(np.linalg.eigvals(A).real) < 0)
+    hinf = (certified_hinf(A, B, C, D, eng, best_x[cl.index], rtol=mc.rtol)[0] if stable
+            else math.inf)
+    theta = cl.coords.physical(best_x)
+    return {"hinf": _finite(hinf), "stable": stable, "evaluations": int(count),
+            "start_indices": [int(k) for k in order],
+            "parameters": {n: float(v) for n, v in zip(cl.coords.space.names, theta)}}
 
 
 def default_omega(model: LoopModel, points: int = 60) -> np.ndarray:

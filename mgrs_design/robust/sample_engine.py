@@ -12,7 +12,7 @@ so :class:`Engine` evaluates ``N_aug(j w)`` once per loop on the sweep grid and 
 grid (batched Hessenberg solves of the 93-state loop), and a sample costs one small
 ``r x r`` solve per frequency (``r`` the LFT channels) instead of an ``n``-state resolvent with
 ``m`` right-hand sides. The controller response ``K(j w)`` of the margins is fixed too; only the
-15-state physical part is evaluated per sample.
+physical part (15 states for drag-free) is evaluated per sample.
 
 Nothing here is an approximation the certificate relies on: the grid locates the peak; the
 peak value reported as the lower bound of ``||N||inf`` is re-evaluated by a direct solve on the
