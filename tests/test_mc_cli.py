@@ -57,7 +57,10 @@ def test_mc_json_for_one_loop_has_the_certificate(tmp_path, capsys):
     printed = json.loads(capsys.readouterr().out)
     assert printed == json.loads((out / "summary.json").read_text())
     c = printed["certificate"]
-    assert set(c) >= {"method", "robust_stability", "robust_performance", "max_box_scale"}
+    assert set(c) >= {"method", "robust_stability", "robust_performance", "max_box_scale",
+                      "robust_gain"}
+    # the level certified over the whole box (on the grid) covers every sample's norm
+    assert c["robust_gain"] is not None and c["robust_gain"] >= printed["max_hinf"]
     assert c["max_box_scale"] == pytest.approx(1.0 / c["peak_mu_rs"])
     assert printed["loop"] == "pitch"
     ok = printed["requirements_met"] == 1.0 and c["robust_stability"] and c["robust_performance"]

@@ -160,3 +160,26 @@ def test_complex_certificate_refuses_a_box_that_contains_an_unstable_point():
     ok = certify_complex(small, OMEGA, performance=True)
     assert ok.max_box_scale <= s_star * (1 + 1e-3)   # sound: never beyond a real instability
     assert ok.peak_mu_rp >= ok.peak_mu_rs
+
+
+def test_complex_robust_gain_bounds_every_sampled_point_and_refuses_an_unstable_box():
+    """The certified performance level (MATLAB robgain's figure) is at least the largest
+    ||F_u(N, Delta)||inf over a dense grid of the box (sound), finite when robust stability is
+    certified, and infinite for the box scaled past a known unstable vertex (the gate)."""
+    from mgrs_design.hinf.norm import linf_norm
+    from mgrs_design.robust.loop_robustness import robust_gain_complex
+
+    small, A_of = _toy_loop(1.0)
+    cert = certify_complex(small, OMEGA, performance=True)
+    beta, _ = robust_gain_complex(small, cert)
+    assert math.isfinite(beta)
+    worst = 0.0
+    for a in np.linspace(-1.0, 1.0, 9):
+        for b in np.linspace(-1.0, 1.0, 9):
+            A, B, C, D = small.at(np.array([a, b]))
+            worst = max(worst, float(linf_norm(A, B, C, D)[0]))
+    assert worst <= beta
+    s_star = _instability_scale()
+    big, _ = _toy_loop(1.2 * s_star)
+    cert_big = certify_complex(big, OMEGA, performance=True)
+    assert robust_gain_complex(big, cert_big)[0] == math.inf

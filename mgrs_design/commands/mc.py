@@ -123,7 +123,7 @@ def run(args) -> int:
     from ..robust.executors import map_chunks
     from ..robust.loop_mc import (evaluate_samples, metrics_csv, summarize_loop,
                                   worst_case_search)
-    from ..robust.loop_robustness import certify_complex, frequency_grid
+    from ..robust.loop_robustness import certify_complex, frequency_grid, robust_gain_complex
     from ..robust.uncertainty import load_uncertainty
 
     _QUIET["on"] = bool(args.json)
@@ -159,6 +159,10 @@ def run(args) -> int:
         else:
             cert = certify_complex(mc.model.closed, frequency_grid(mc.model))
             summary["certificate"] = cert.as_dict()
+            beta, w_beta = robust_gain_complex(mc.model.closed, cert)
+            summary["certificate"]["robust_gain"] = beta if math.isfinite(beta) else None
+            summary["certificate"]["robust_gain_frequency_hz"] = (
+                w_beta / (2 * math.pi) if math.isfinite(w_beta) else None)
             _stage(f"{loop}: certificate peak mu_RS {cert.peak_mu_rs:.4g}, "
                    f"mu_RP {cert.peak_mu_rp:.4g}")
         ws = summary.get("worst_case_search")
@@ -215,6 +219,7 @@ def _print_text(s: dict, out: Path) -> None:
     if c is not None:
         print(f"mc {loop}: certificate ({c['method']}): robust stability {c['robust_stability']}"
               f" (peak mu {_fmt(c['peak_mu_rs'])}, max box scale {_fmt(c['max_box_scale'])}), "
-              f"robust performance {c['robust_performance']} (peak mu {_fmt(c['peak_mu_rp'])})")
+              f"robust performance {c['robust_performance']} (peak mu {_fmt(c['peak_mu_rp'])}); "
+              f"certified performance level over the box ||N||inf < {_fmt(c.get('robust_gain'))}")
     print(f"mc {loop}: wrote {out}")
     sys.stdout.flush()

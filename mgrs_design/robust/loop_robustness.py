@@ -34,7 +34,7 @@ from .perturbed import ClosedLoopLft, PhysicalLft
 __all__ = [
     "LoopModel", "SampleMetrics", "sample_metrics", "WorstCase", "worst_case", "Certificate",
     "certify", "certify_complex", "frequency_grid", "delay_margin", "delay_margin_response",
-    "METHOD_COMPLEX",
+    "METHOD_COMPLEX", "robust_gain_complex",
 ]
 
 
@@ -357,3 +357,70 @@ def certify_complex(closed: ClosedLoopLft, omega, *, performance: bool = True,
                        bool(performance and peak_rp < 1.0),
                        (1.0 / peak_rs) if peak_rs > 0 else math.inf, peak_rs, peak_rp, w,
                        mu_rs, mu_rp)
+
+
+def robust_gain_complex(closed: ClosedLoopLft, cert: Certificate, *, rtol: float = 1e-2,
+                        max_steps: int = 40, max_iter: int = 200) -> tuple[float, float]:
+    """The performance level certified over the whole box: ``beta`` with
+    ``||N(delta)||inf < beta`` for every ``delta`` of the box, at every frequency of ``cert``
+    (MATLAB's ``robgain`` reports this level).
+
+    Main-loop theorem, frequency by frequency: with the performance rows divided by ``beta``,
+    ``mu(diag(I, I / beta) N_aug(j w)) < 1`` for the Delta blocks plus a full complex
+    performance block means ``det(I - N11 Delta) != 0`` and
+    ``sigma_max(F_u(N_aug(j w), Delta)) < beta`` for every admissible ``Delta``. The bound is
+    :func:`~.mu.mu_upper_diagonal` (sound, as in :func:`certify_complex`); ``beta(w)`` comes
+    from a log bisection to ``rtol`` starting above ``sigma_max(N22(j w))`` (``Delta = 0`` is
+    in the box); frequencies are visited in decreasing ``cert.mu_rp`` and a frequency whose
+    bound is already below 1 at the running maximum costs one evaluation. Every reported
+    ``beta`` is a level *verified* below 1 (the upper end of its bisection bracket).
+
+    Returns
+    -------
+    (beta, w) : (float, float)
+        ``inf`` when robust stability is not certified at some frequency (``mu_RS >= 1``) or a
+        bisection did not close in ``max_steps``.
+    """
+    if not cert.robust_stability:
+        return math.inf, math.nan
+    r = closed.n_delta
+    A = closed.A
+    n = A.shape[0]
+    groups = np.arange(r)
+    rows = np.concatenate([groups, np.full(closed.n_performance, r)])
+    cols = np.concatenate([groups, np.full(closed.n_exogenous, r)])
+    w = np.asarray(cert.frequencies_rad_s, dtype=float)
+    order = np.argsort(-np.nan_to_num(np.asarray(cert.mu_rp, dtype=float), nan=np.inf),
+                       kind="stable")
+    state = {"x": None}
+
+    def bound(H, beta):
+        Hs = H.copy()
+        Hs[r:] /= beta
+        b, state["x"] = mu_upper_diagonal(Hs, rows, cols, x0=state["x"], max_iter=max_iter)
+        return b
+
+    best, w_best = 0.0, math.nan
+    with threadpool_limits(limits=1, user_api="blas"):
+        for i in order:
+            H = closed.C @ np.linalg.solve(1j * w[i] * np.eye(n) - A, closed.B) + closed.D
+            if best > 0 and bound(H, best) < 1.0:
+                continue
+            lo = max(best, float(np.linalg.norm(H[r:, r:], 2)))
+            hi = max(2.0 * lo, lo + 1.0)
+            steps = 0
+            while bound(H, hi) >= 1.0:
+                lo, hi, steps = hi, 2.0 * hi, steps + 1
+                if steps > max_steps:
+                    return math.inf, float(w[i])
+            while hi > lo * (1.0 + rtol):
+                mid = math.sqrt(lo * hi) if lo > 0 else 0.5 * hi
+                if bound(H, mid) < 1.0:
+                    hi = mid
+                else:
+                    lo = mid
+                steps += 1
+                if steps > max_steps:
+                    break
+            best, w_best = hi, float(w[i])
+    return best, w_best
