@@ -45,7 +45,9 @@ check: venv
 docs: venv sim-figures
 	$(BIN)/mgrs-design figures --out docs/figures
 	$(BIN)/mgrs-design allocate --figure docs/figures/thrusters_layout.png > /dev/null
-	$(BIN)/mgrs-design mc --loop all --samples 10000 --seed 0 --jobs 2 --search --out build/mc; cp build/mc/*/mc_*.png docs/figures/
+	@# exit 1 is the documented outcome (not every sample meets every requirement); 2 is an error
+	$(BIN)/mgrs-design mc --loop all --samples 10000 --seed 0 --jobs 2 --search --out build/mc || test $$? -eq 1
+	cp build/mc/*/mc_*.png docs/figures/
 
 # The validation figures of docs/validation.md, from the current simulator: the 8 h seed-0
 # run of the JSON controllers (docs/figures/sim_*.png) and the 1 h seed-0 noise budget
