@@ -24,16 +24,20 @@ from mgrs_design.commands._progress import without_progress
 REPO = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.parametrize("delay_s", [5.0, 8.0])
-def test_brief_sigint_during_mc_workers_ends_them_and_exits_130(tmp_path, delay_s):
+def _start_mc(tmp_path, *, output):
+    """``mc --jobs 2`` on a copy of the project, in its own process group."""
     shutil.copytree(REPO / "weights", tmp_path / "weights")
     shutil.copytree(REPO / "designs", tmp_path / "designs", ignore=shutil.ignore_patterns("mc"))
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
-    proc = subprocess.Popen(
+    return subprocess.Popen(
         [sys.executable, "-m", "mgrs_design", "mc", "--loop", "drag-free", "--samples", "2000",
          "--jobs", "2", "--no-figures", "--root", str(tmp_path), "--out", str(tmp_path / "out")],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True, cwd=tmp_path,
-        start_new_session=True)
+        stdout=output, stderr=output, env=env, text=True, cwd=tmp_path, start_new_session=True)
+
+
+@pytest.mark.parametrize("delay_s", [5.0, 8.0])
+def test_brief_sigint_during_mc_workers_ends_them_and_exits_130(tmp_path, delay_s):
+    proc = _start_mc(tmp_path, output=subprocess.PIPE)
     time.sleep(delay_s)
     os.killpg(proc.pid, signal.SIGINT)
     t0 = time.monotonic()
@@ -72,14 +76,7 @@ def _children_of(pid: int) -> list[int]:
 def test_mc_workers_end_when_the_parent_is_killed(tmp_path):
     """SIGKILL gives the parent no chance to end its workers: they must notice and end
     themselves (measured before: two orphaned workers still computing 12 minutes later)."""
-    shutil.copytree(REPO / "weights", tmp_path / "weights")
-    shutil.copytree(REPO / "designs", tmp_path / "designs", ignore=shutil.ignore_patterns("mc"))
-    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "mgrs_design", "mc", "--loop", "drag-free", "--samples", "2000",
-         "--jobs", "2", "--no-figures", "--root", str(tmp_path), "--out", str(tmp_path / "out")],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env, cwd=tmp_path,
-        start_new_session=True)
+    proc = _start_mc(tmp_path, output=subprocess.DEVNULL)
     workers: list[int] = []
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and len(workers) < 2:

@@ -321,7 +321,7 @@ def _mc_sweep(driver, tmp_path, stages):
         state = _set_state(out)
         assert state in (old, new), (k, seen[-1])
         if sig == signal.SIGINT:
-            assert rc == 130 and len(err.strip().splitlines()) == 1, (k, err)
+            assert rc == 130 and len(without_progress(err.strip())) == 1, (k, err)
         if state == new:
             shutil.rmtree(out)
             shutil.copytree(saved, out)
@@ -352,7 +352,7 @@ def test_simulate_interrupted_at_every_stage_is_old_or_new(driver, tmp_path, sig
         got = read_set(out / "json", [n for n in state if n != MANIFEST_NAME])
         assert set(got) == set(old) - {MANIFEST_NAME} | {"timing.json"}
         if sig == signal.SIGINT:
-            assert rc == 130 and len(err.strip().splitlines()) == 1, (k, err)
+            assert rc == 130 and len(without_progress(err.strip())) == 1, (k, err)
     subprocess.run([sys.executable, *base, "--seed", "2"], env=quick, capture_output=True,
                    cwd=REPO)
     assert _leftovers(tmp_path) == []
