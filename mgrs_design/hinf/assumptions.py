@@ -86,11 +86,6 @@ def _fmt(lam) -> str:
             f"{abs(lam.imag) / (2 * np.pi):.3g} Hz)")
 
 
-def _radius(*mats) -> float:
-    """Largest spectral radius of the square matrices given (0 for empty ones)."""
-    return max([float(np.max(np.abs(np.linalg.eigvals(M)))) for M in mats if M.size] + [0.0])
-
-
 def _scale(A, *, resolved: float = 10.0) -> float:
     """The frequency scale of A: its spectral radius (a similarity invariant).
 
@@ -108,7 +103,8 @@ def _scale(A, *, resolved: float = 10.0) -> float:
 def _scale_and_note(A, *, resolved: float = 10.0):
     """:func:`_scale` and, when the spectrum of A is rounding noise in these coordinates, a
     sentence saying so for the refusal messages (empty otherwise)."""
-    rho = _radius(A)
+    lam = np.linalg.eigvals(A) if A.size else np.zeros(0)
+    rho = float(np.max(np.abs(lam))) if lam.size else 0.0
     nrm = float(np.linalg.norm(A, 2)) if A.size else 0.0
     if rho > np.sqrt(np.finfo(float).eps) * nrm:
         return rho, ""
@@ -116,8 +112,7 @@ def _scale_and_note(A, *, resolved: float = 10.0):
     if rho > 0:
         Q, _ = np.linalg.qr(np.random.default_rng(1).standard_normal(A.shape))
         again = np.linalg.eigvals(Q.T @ A @ Q)
-        top = np.linalg.eigvals(A)
-        top = top[np.argmax(np.abs(top))]
+        top = lam[np.argmax(np.abs(lam))]
         moved = float(np.min(np.abs(again - top)))
         if moved * resolved < rho:
             return rho, ""
@@ -167,11 +162,13 @@ def fixed_modes(A, B, *, match_tol: float = match_tol_default, trials: int = 3,
     spread : ndarray
         Only with ``return_spread``: the measured rounding error of each (0 when A has no
         controls to move it).
+    scale : float
+        Only with ``return_spread``: the frequency scale of A the test used (:func:`_scale`).
     """
     n = A.shape[0]
     lam = np.linalg.eigvals(A)
     if n == 0 or B.size == 0 or not np.any(B):
-        return (lam, np.zeros(lam.shape)) if return_spread else lam
+        return (lam, np.zeros(lam.shape), _scale(A)) if return_spread else lam
     rho = _scale(A)
     rng = np.random.default_rng(0)
     bn = np.linalg.norm(B, 2)
@@ -192,7 +189,7 @@ def fixed_modes(A, B, *, match_tol: float = match_tol_default, trials: int = 3,
             keep.append(x)
             spread.append(max(max(dist), err))
     modes = np.array(keep, dtype=complex)
-    return (modes, np.array(spread)) if return_spread else modes
+    return (modes, np.array(spread), rho) if return_spread else modes
 
 
 def _rounding(M, lam, *, repeats: int = 3):
@@ -248,9 +245,9 @@ def stabilizability_margin(A, B, *, axis_tol: float = axis_tol_default,
         The frequency scale of A (default: computed; the caller passes its own so that a
         test and its dual use one axis band).
     """
-    fixed, spread = fixed_modes(A, B, match_tol=match_tol, spread_factor=spread_factor,
-                                return_spread=True)
-    thr = axis_tol * (_scale(A) if scale is None else scale)
+    fixed, spread, own = fixed_modes(A, B, match_tol=match_tol, spread_factor=spread_factor,
+                                     return_spread=True)
+    thr = axis_tol * (own if scale is None else scale)
     if not fixed.size:
         return np.inf, fixed, fixed
     hidden = _classify(fixed, spread, thr, spread_factor=spread_factor)
@@ -277,9 +274,9 @@ def axis_zero_margin(A, B, *, axis_tol: float = axis_tol_default,
     unresolved : ndarray
         Zeros whose distance to the axis rounding hides (see :func:`_classify`).
     """
-    fixed, spread = fixed_modes(A, B, match_tol=match_tol, spread_factor=spread_factor,
-                                return_spread=True)
-    thr = axis_tol * _scale(A)
+    fixed, spread, own = fixed_modes(A, B, match_tol=match_tol, spread_factor=spread_factor,
+                                     return_spread=True)
+    thr = axis_tol * own
     if not fixed.size:
         return np.inf, fixed, fixed
     hidden = _classify(fixed, spread, thr, spread_factor=spread_factor)
