@@ -7,8 +7,11 @@ For each loop (``drag_free``, ``pitch``, ``roll_yaw``):
    every user mistake is an :class:`~mgrs_design.errors.InputError` naming file, table and key.
 2. :func:`synthesize` builds P (eq. 22 / 28, :mod:`mgrs_design.interconnect`), runs
    :func:`mgrs_design.hinf.hinfsyn`, re-certifies ``||F_l(P, K)||inf`` with
-   :func:`mgrs_design.hinf.hinfnorm` and closed-loop stability, and computes the loop metrics
-   (:func:`mgrs_design.analysis.loop_metrics`). Nothing is read or written here.
+   :func:`mgrs_design.hinf.hinfnorm` and closed-loop stability, reduces the controller when the
+   weight file has a ``[reduction]`` table (:mod:`mgrs_design.hinf.reduction`; the reduced
+   closed loop is certified again and held to the allowed increase), and computes the loop
+   metrics with the exported controller (:func:`mgrs_design.analysis.loop_metrics`). Nothing
+   is read or written here.
 3. :func:`artifact_document` assembles ``mgrs-design/controller/v1`` (continuous and discrete
    controller, continuous P with the Pade delay and the delay-free discrete P (plant by ZOH,
    weights by Tustin), metrics including
@@ -113,16 +116,19 @@ class DesignResult:
     P, P_nodelay : control.StateSpace
         Generalized plant with the Pade delay (synthesis) and without it (for the ZOH check).
     K : control.StateSpace
-        Controller, ``u = K y``.
+        The exported controller, ``u = K y`` (reduced when the weights ask for it).
     CL : control.StateSpace
         ``F_l(P, K)``.
     gamma : float
-        ``||F_l(P, K)||inf`` recomputed by :func:`mgrs_design.hinf.hinfnorm`.
+        ``||F_l(P, K)||inf`` recomputed by :func:`mgrs_design.hinf.hinfnorm` (exported ``K``).
     peak_frequency_hz : float
     metrics : dict
         JSON-ready figures (see :func:`synthesize`).
     synthesis : object
         The engine's result (bracket, log).
+    K_full : control.StateSpace or None
+        The full-order controller the engine returned (scaled realization); the same object as
+        ``K`` when nothing is reduced.
     """
 
     inputs: DesignInputs
@@ -134,6 +140,7 @@ class DesignResult:
     peak_frequency_hz: float
     metrics: dict
     synthesis: Any = field(repr=False)
+    K_full: Any = field(default=None, repr=False)
 
 
 def band_inverse_weight_max(weight, band_hz: Sequence[float], *,
@@ -187,12 +194,19 @@ def synthesize(inputs: DesignInputs, *, hinfsyn: Callable | None = None,
         ``metrics`` holds the :func:`~mgrs_design.analysis.loop_metrics` figures
         (``s_bandwidth_hz``, ``t_bandwidth_hz``, ``lower_bound_hz``, ``rate_norm``, ...),
         ``gamma_engine``, the bracket ``gamma_lower``/``gamma_upper`` when the engine gives one,
-        and (drag-free) ``max_inverse_wp_in_band_m_rthz``.
+        (drag-free) ``max_inverse_wp_in_band_m_rthz``, ``controller_states`` (exported),
+        ``controller_states_full``, ``gamma_full_order`` and ``reduction`` (``None`` without a
+        ``[reduction]`` table, else
+        :meth:`~mgrs_design.hinf.reduction.ReductionReport.as_metrics`). Every figure but the
+        last three is computed with the exported controller.
 
     Raises
     ------
     CertificationError
-        Closed loop unstable, or the recomputed norm disagrees with the engine's gamma.
+        Closed loop unstable, or the recomputed norm disagrees with the engine's gamma (both on
+        the full-order controller); :class:`~mgrs_design.hinf.reduction.ReductionError` (a
+        ``CertificationError`` with ``gate`` ``"reduced_stability"`` or ``"reduced_gamma"``)
+        when the reduced closed loop is unstable or exceeds the allowed increase.
     """
     from .analysis import loop_metrics
 
@@ -218,6 +232,11 @@ def synthesize(inputs: DesignInputs, *, hinfsyn: Callable | None = None,
     if abs(gamma - g_engine) > gamma_rtol * max(gamma, g_engine) and gamma > g_engine:
         raise CertificationError(f"{loop}: engine claims gamma = {g_engine:.6g} but "
                                  f"||F_l(P, K)||inf = {gamma:.6g}")
+    K_full, gamma_full = K, gamma
+    reduction = None
+    if weights.reduction is not None:
+        K, CL, gamma, peak, reduction = _reduce(Pp, P, K, CL, gamma, peak,
+                                                 weights.reduction, hinfnorm, loop)
 
     b = loop_blocks(loop, mission, weights, delay=True)
     names = signal_names(loop)
@@ -242,9 +261,35 @@ def synthesize(inputs: DesignInputs, *, hinfsyn: Callable | None = None,
         metrics["gamma_lower"], metrics["gamma_upper"] = (finite_or_none(bracket[0]), finite_or_none(bracket[1]))
     metrics["max_inverse_wp_in_band"] = band_inverse_weight_max(weights.w_p, band)
     metrics["controller_states"] = int(K.nstates)
+    metrics["controller_states_full"] = int(K_full.nstates)
+    metrics["gamma_full_order"] = float(gamma_full)
+    metrics["reduction"] = None if reduction is None else reduction.as_metrics()
     metrics["plant_states"] = int(P.nstates)
     return DesignResult(inputs, P, P_nodelay, K, CL, gamma, peak / (2.0 * math.pi), metrics,
-                        res)
+                        res, K_full)
+
+
+def _reduce(Pp, P, K, CL, gamma_full: float, peak_full: float, spec, hinfnorm, loop: str):
+    """The ``[reduction]`` step of :func:`synthesize`: the controller of the selection rule
+    (:func:`mgrs_design.hinf.reduction.reduce_controller`), closed again with python-control's
+    LFT, its stability and norm recomputed by ``hinfnorm`` and held to the rule
+    (:func:`~mgrs_design.hinf.reduction.check_reduction`). Returns ``(K, CL, gamma, peak,
+    report)`` of the exported controller."""
+    import control as ct
+
+    from .hinf.reduction import check_reduction, reduce_controller
+
+    K_r, report = reduce_controller(Pp, K, gamma_increase_max=spec.gamma_increase_max,
+                                    order=spec.order, method=spec.method,
+                                    gamma_full=gamma_full)
+    if report.order >= int(K.nstates):
+        return K, CL, gamma_full, peak_full, report
+    K = scaled_realization(ct.ss(*K_r))
+    CL = P.lft(K, Pp.n_control, Pp.n_measurement)
+    stable = bool(np.all(np.linalg.eigvals(np.asarray(CL.A, dtype=float)).real < 0))
+    gamma, peak = (hinfnorm(CL) if stable else (math.inf, math.nan))
+    check_reduction(report, stable=stable, gamma=float(gamma), where=loop)
+    return K, CL, float(gamma), float(peak), report
 
 
 def _abcd(sys) -> dict:

@@ -11,10 +11,12 @@ weight language that builds them (docs/weights.md).
 from .levels import LEVEL_NAMES, LINE_LEVEL_NAMES, line_asd, named_levels
 from .loader import (CONSTANT_RANGE, FACTOR_RANGE, load_weights, loop_weights_from_data,
                      parse_weight)
-from .weights import LOOP_AXES, LoopWeights, Section, Weight, weight_matrices, weight_response
+from .weights import (LOOP_AXES, ControllerReduction, LoopWeights, Section, Weight,
+                      weight_matrices, weight_response)
 
 __all__ = [
-    "Section", "Weight", "LoopWeights", "load_weights", "loop_weights_from_data", "LOOP_AXES",
+    "Section", "Weight", "LoopWeights", "ControllerReduction", "load_weights",
+    "loop_weights_from_data", "LOOP_AXES",
     "named_levels", "parse_weight", "weight_matrices", "weight_response",
     "LEVEL_NAMES", "LINE_LEVEL_NAMES", "line_asd", "FACTOR_RANGE", "CONSTANT_RANGE",
 ]

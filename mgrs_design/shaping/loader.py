@@ -47,6 +47,12 @@ open right half-plane. Magnitudes are held to physical ranges:
   the synthesis would otherwise fail later with overflow warnings and an A1/A2 message naming
   no file.
 
+A weight file may also give a ``[reduction]`` table: the exported controller is reduced
+(:func:`mgrs_design.hinf.reduction.reduce_controller`) with ``method = "balanced-truncation"``,
+the allowed relative increase ``gamma_increase_max`` in [0, 1] of the certified closed-loop norm
+over the full-order one (required), and optionally a forced ``order`` (an integer >= 1; without
+it the smallest admissible order is selected). No table: the full-order controller.
+
 The weights built here are the numerics of :mod:`.weights` (arrays, and the StateSpace layer
 :meth:`~.weights.Weight.ss`); the levels are those of :mod:`.levels`.
 """
@@ -62,16 +68,28 @@ import numpy as np
 from ..config import Table, load_toml
 from ..errors import InputError
 from .levels import LINE_LEVEL_NAMES, named_levels
-from .weights import LOOP_AXES, TWO_PI, LoopWeights, Section, Weight, weight_response
+from .weights import (LOOP_AXES, TWO_PI, ControllerReduction, LoopWeights, Section, Weight,
+                      weight_response)
 
-__all__ = ["parse_weight", "load_weights", "loop_weights_from_data", "FACTOR_RANGE",
-           "CONSTANT_RANGE"]
+__all__ = ["parse_weight", "parse_reduction", "load_weights", "loop_weights_from_data",
+           "FACTOR_RANGE", "CONSTANT_RANGE", "REDUCTION_METHODS", "GAMMA_INCREASE_RANGE",
+           "ORDER_MAX"]
 
 FACTOR_RANGE = (1e-6, 1e6)
 """Range of a dimensionless gain factor applied to a named level (see the module docstring)."""
 
 CONSTANT_RANGE = (1e-20, 1e20)
 """Range of a resolved weight constant in SI units (see the module docstring)."""
+
+REDUCTION_METHODS = ("balanced-truncation",)
+"""``[reduction] method`` values (those of :data:`mgrs_design.hinf.reduction.METHODS`)."""
+
+GAMMA_INCREASE_RANGE = (0.0, 1.0)
+"""Range of ``[reduction] gamma_increase_max``: a relative increase of the certified norm; above
+100 % a design with gamma < 1 could be exported as one with gamma near 2."""
+
+ORDER_MAX = 10000
+"""Largest ``[reduction] order`` accepted (a bound far above any generalized plant's order)."""
 
 _WHY_FACTOR = "a dimensionless factor on a physical level"
 _WHY_CONSTANT = "an SI weight constant; this mission's levels span 4e-13 to 2.5e12"
@@ -212,6 +230,30 @@ def parse_weight(t: Table, levels: Mapping[str, float], *,
     return w
 
 
+def parse_reduction(t: Table) -> ControllerReduction:
+    """The ``[reduction]`` table (see the module docstring).
+
+    Raises
+    ------
+    InputError
+        An unknown method or key, a ``gamma_increase_max`` outside
+        :data:`GAMMA_INCREASE_RANGE` (or missing), an ``order`` that is not an integer in
+        [1, :data:`ORDER_MAX`].
+    """
+    method = t.string("method", choices=REDUCTION_METHODS)
+    lo, hi = GAMMA_INCREASE_RANGE
+    increase = t.number("gamma_increase_max", min=lo, max=hi,
+                        why="the allowed relative increase of the certified ||N||inf over the "
+                            "full-order controller's")
+    order = None
+    if "order" in t.data:
+        order = t.integer("order", min=1, max=ORDER_MAX)
+    else:
+        t.raw("order")
+    t.done()
+    return ControllerReduction(method, increase, order)
+
+
 def _check_level(t: Table, key: str, name: str, levels: Mapping[str, float]) -> None:
     """Refuse an unknown level; a line level read without ``welch_segment_s`` is reported as
     that missing top-level key (the level is known, its Welch segment length is not)."""
@@ -342,5 +384,7 @@ def loop_weights_from_data(data: Mapping, source: str, mission, row_norms: Seque
               if name == "roll_yaw" else None)
     w_s = (parse_weight(top.table("w_s"), levels, orbital_hz=orbital_hz) if "w_s" in top.data
            else top.raw("w_s"))
+    reduction = (parse_reduction(top.table("reduction")) if "reduction" in top.data
+                 else top.raw("reduction"))
     top.done()
-    return LoopWeights(name, src, w_d, w_n, w_p, w_u, w_pdot, w_s)
+    return LoopWeights(name, src, w_d, w_n, w_p, w_u, w_pdot, w_s, reduction)

@@ -15,8 +15,8 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ["Section", "Weight", "LoopWeights", "LOOP_AXES", "weight_matrices",
-           "weight_response", "TWO_PI"]
+__all__ = ["Section", "Weight", "LoopWeights", "ControllerReduction", "LOOP_AXES",
+           "weight_matrices", "weight_response", "TWO_PI"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -170,6 +170,26 @@ LOOP_AXES = {"drag_free": ("x", "y", "z"), "pitch": ("x",), "roll_yaw": ("y", "z
 
 
 @dataclass(frozen=True)
+class ControllerReduction:
+    """The ``[reduction]`` table of a weight file: how the exported controller is reduced.
+
+    Attributes
+    ----------
+    method : str
+        ``"balanced-truncation"`` (:func:`mgrs_design.hinf.reduction.reduce_controller`).
+    gamma_increase_max : float
+        Allowed relative increase of the certified ``||F_l(P, K_k)||inf`` over the
+        full-order one (the selection rule and the gate).
+    order : int or None
+        A forced order (no scan); ``None`` selects the smallest admissible one.
+    """
+
+    method: str
+    gamma_increase_max: float
+    order: int | None = None
+
+
+@dataclass(frozen=True)
 class LoopWeights:
     """The checked weights of one loop (eq. 22 or eq. 28).
 
@@ -190,6 +210,9 @@ class LoopWeights:
         ``z_s = w_s y`` on the measured output, so the noise-to-``z_s`` transfer is
         ``w_s S_o w_n`` (the mixed-sensitivity term bounding the peak ``|S_o|`` by
         ``1 / |w_s w_n|``). ``None`` (no table): P is exactly the one without it.
+    reduction : ControllerReduction or None
+        Optional table ``[reduction]``: the exported controller is of reduced order.
+        ``None`` (no table): the full-order controller is exported.
     """
 
     loop: str
@@ -200,6 +223,7 @@ class LoopWeights:
     w_u: Weight
     w_pdot: Weight | None = None
     w_s: Weight | None = None
+    reduction: ControllerReduction | None = None
 
     @property
     def axes(self) -> tuple[str, ...]:
