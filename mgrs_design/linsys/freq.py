@@ -3,7 +3,8 @@
 :class:`FrequencyEvaluator` factors a system once (balancing, then modal form when it is well
 conditioned, else Hessenberg form) and evaluates it on grids in Hz; :func:`freqresp_arrays`
 evaluates at arbitrary complex points (rad/s, or ``z`` on the unit circle) through the same
-batched Hessenberg solve. Both give ``inf`` entries at a point exactly on a pole.
+Hessenberg solve (:mod:`.hessenberg_kernel`: ``O(n^2)`` per point, compiled). Both give ``inf``
+entries at a point exactly on a pole.
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ import scipy.linalg as sla
 
 from .arrays import as_arrays
 from .balance import balance_states
+from .hessenberg_kernel import (hessenberg_apply, hessenberg_resolvent, hessenberg_rows,
+                                reversed_transpose)
 
 __all__ = ["FrequencyEvaluator", "freqresp", "sigma", "freqresp_arrays", "sigma_max",
            "frequency_grid", "dedupe_frequencies", "system_scales_rad"]
@@ -24,8 +27,8 @@ _EPS = np.finfo(float).eps
 
 
 def _resolvent_solve(H, Bt, Ct, s, out, chunk):
-    """``out[k] += Ct (s_k I - H)^-1 Bt`` in batched LAPACK LU solves of ``chunk`` points;
-    a point exactly on a pole gives ``inf``."""
+    """``out[k] += Ct (s_k I - H)^-1 Bt`` in batched dense LAPACK LU solves of ``chunk``
+    points, for any square ``H``; a point exactly on a pole gives ``inf``."""
     n = H.shape[0]
     eye = np.eye(n)
     for lo in range(0, s.size, chunk):
@@ -56,9 +59,12 @@ def freqresp_arrays(A, B, C, D, s, *, hess=None, transform: str = "hessenberg",
     hess : tuple, optional
         A precomputed ``scipy.linalg.hessenberg(A, calc_q=True)``.
     transform : {"hessenberg", "none"}
-        Reduce ``A`` to Hessenberg form once (the default), or solve with ``A`` as given.
+        Reduce ``A`` to Hessenberg form ``H`` once (the default) and solve ``(s I - H)`` by
+        Hessenberg elimination with partial pivoting, ``O(n^2)`` per point, on the side with
+        fewer right-hand sides (:func:`~.hessenberg_kernel.hessenberg_resolvent`); or solve
+        with ``A`` as given in batched dense LAPACK LU solves, ``O(n^3)`` per point.
     chunk : int
-        Points per batched solve (bounds memory).
+        Points per batched dense solve (bounds memory; ``transform="none"`` only).
 
     Returns
     -------
@@ -80,12 +86,11 @@ def freqresp_arrays(A, B, C, D, s, *, hess=None, transform: str = "hessenberg",
         return out
     if transform == "hessenberg":
         H, Q = sla.hessenberg(A, calc_q=True) if hess is None else hess
-        Bt, Ct = Q.T @ B, C @ Q
+        hessenberg_resolvent(H, Q.T @ B, C @ Q, s, out)
     elif transform == "none":
-        H, Bt, Ct = A, B, C
+        _resolvent_solve(A, B, C, s, out, int(chunk))
     else:
         raise ValueError(f"transform must be 'hessenberg' or 'none', found {transform!r}")
-    _resolvent_solve(H, Bt, Ct, s, out, int(chunk))
     return out
 
 
@@ -120,13 +125,16 @@ class FrequencyEvaluator:
     to a value many decades below it (on the pitch loop's T, 3e-4 relative where |T| ~ 1e-15,
     7e-12 relative to the peak). Otherwise (defective or nearly defective ``A``, such as a
     double integrator or the three identical drag-free axes) the balanced system is reduced
-    to Hessenberg form once and ``(j w I - H) X = B_h`` is solved for the whole grid in
-    batched LAPACK LU calls (backward stable at each frequency).
+    to Hessenberg form ``H`` once and ``j w I - H`` is solved at each frequency by Hessenberg
+    elimination with partial pivoting (:mod:`.hessenberg_kernel`, compiled, ``O(n^2)`` per
+    frequency, backward stable like LAPACK's LU of the same matrix), on the side with fewer
+    right-hand sides (the ``m`` columns of ``B_h`` or the ``p`` rows of ``C_h``).
 
-    On the 58-state drag-free ``F_l(P, K)`` the batched path agrees with iterative refinement
-    to 2e-9 where ``control.frequency_response`` (SLICOT TB05AD) is off by 1e-3 (at 67 uHz,
-    ``cond(j w I - A) = 3e17``); it is about 3x slower than TB05AD there (0.6 s for 2000
-    frequencies).
+    On the 90-state drag-free ``F_l(P, K)`` at 67 uHz (``cond(j w I - A) = 4e16``, 3e8 after
+    balancing) the Hessenberg path agrees with a long-double iterative refinement of the same
+    Hessenberg system to 5e-11 where ``control.frequency_response`` (SLICOT TB05AD) is off by
+    1e-2; on 2000 frequencies it takes about half TB05AD's time and a tenth of the batched
+    dense LU solves it replaces (``benchmarks/bench_freq.py``).
 
     Parameters
     ----------
@@ -136,7 +144,8 @@ class FrequencyEvaluator:
         (dimensionless); it decides which path is used; 0 forces the Hessenberg path.
         Default ``1e-8``.
     chunk : int, optional
-        Frequencies per batched solve on the Hessenberg path (bounds memory). Default 512.
+        Kept for compatibility and not used: the Hessenberg path solves one frequency at a
+        time in compiled code (nothing to batch). Default 512.
     """
 
     def __init__(self, sys, *, rtol: float = 1e-8, chunk: int = 512):
@@ -165,15 +174,17 @@ class FrequencyEvaluator:
         else:
             self.method = "hessenberg"
             H, Q = sla.hessenberg(Ab, calc_q=True)
-            self._H = H
-            self._Bt = Q.T @ Bb
+            self._H = np.ascontiguousarray(H)
+            self._Bt = np.ascontiguousarray(Q.T @ Bb)
             self._T = Q
         self._Ct = Cb @ self._T
 
     def sibling(self, sys) -> "FrequencyEvaluator":
         """An evaluator of ``sys``, a system with this one's ``A`` and ``B`` and its own ``C``,
         ``D`` (e.g. ``T_o = I - S_o`` beside ``S_o``), sharing the factorization and the
-        solutions on a grid: ``(j w I - A)^-1 B`` is solved once per grid for both. The values
+        solutions on a grid: ``(j w I - A)^-1 B`` is solved once per grid for both (on the
+        Hessenberg path, for the evaluators with at least as many outputs as inputs, which
+        solve on ``B``'s side; one with fewer outputs solves its own ``C`` side). The values
         are those of ``FrequencyEvaluator(sys)`` bit for bit (same balancing, same transform,
         same solves).
 
@@ -194,27 +205,21 @@ class FrequencyEvaluator:
             out._Ct = (C * self._scale[None, :]) @ self._T
         return out
 
-    def _grid_solutions(self, s):
-        """``[(slice, (s_k I - H)^-1 Bt)]`` per chunk of the grid ``s``, remembered for the last
-        grid (shared with siblings); None when a point lies exactly on a pole."""
-        if self._memo is None:
-            return None
+    def _grid_rows(self, s):
+        """``(Re W, Im W, ok)`` with ``W[k] = B_h^T J (s_k I - J H^T J)^-1`` (the transposed,
+        reversed system's rows, :mod:`.hessenberg_kernel`; ``ok[k]`` False at a point exactly
+        on a pole) on the grid ``s``, remembered for the last grid (shared with siblings)."""
         key = s.tobytes()
         if self._memo.get("key") == key:
-            return self._memo["X"]
-        eye = np.eye(self.n)
-        sols = []
-        for lo in range(0, s.size, self.chunk):
-            sl = slice(lo, lo + self.chunk)
-            M = s[sl, None, None] * eye[None] - self._H[None]
-            rhs = np.broadcast_to(self._Bt, (M.shape[0],) + self._Bt.shape)
-            try:
-                sols.append((sl, np.linalg.solve(M, rhs)))
-            except np.linalg.LinAlgError:
-                return None
+            return self._memo["rows"]
+        Hr, _, R = reversed_transpose(self._H, self._Bt, self._Ct)
+        Wr = np.empty((s.size, self.m, self.n))
+        Wi = np.empty((s.size, self.m, self.n))
+        ok = np.empty(s.size, dtype=bool)
+        hessenberg_rows(Hr, R, s, Wr, Wi, ok)
         self._memo.clear()
-        self._memo.update(key=key, X=sols)
-        return sols
+        self._memo.update(key=key, rows=(Wr, Wi, ok))
+        return Wr, Wi, ok
 
     def __call__(self, freqs_hz) -> np.ndarray:
         """Frequency response, shape ``(K, p, m)`` complex, at ``freqs_hz`` (Hz, shape (K,)).
@@ -236,12 +241,13 @@ class FrequencyEvaluator:
             bad = np.any(hit, axis=1)
             out[bad] = np.inf
             return out
-        sols = self._grid_solutions(s) if f.size > 1 and self._memo is not None else None
-        if sols is None:
-            _resolvent_solve(self._H, self._Bt, self._Ct, s, out, self.chunk)
+        if f.size > 1 and self._memo is not None and self.m <= self.p:
+            # the side hessenberg_resolvent takes for m <= p, its rows shared with siblings
+            Wr, Wi, ok = self._grid_rows(s)
+            S = reversed_transpose(self._H, self._Bt, self._Ct)[1]      # J C_h^T
+            hessenberg_apply(Wr, Wi, S, ok, out, True)
         else:
-            for sl, X in sols:
-                out[sl] += self._Ct @ X
+            hessenberg_resolvent(self._H, self._Bt, self._Ct, s, out)
         return out
 
     def sigma(self, freqs_hz) -> np.ndarray:
