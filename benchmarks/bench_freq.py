@@ -16,11 +16,21 @@ the design's generalized closed loop ``F_l(P, K)`` on 2000 frequencies against
 ``control.frequency_response`` (SLICOT TB05AD) and the dense batched solve on the same
 factorization (the figures its docstring quotes).
 
+The "max relative difference" printed beside each ratio is between the two solves: this loop
+is ill conditioned at low frequency (``cond(s I - H)`` up to 4e9), and each solve is backward
+stable, so they differ by about that times ``eps`` (both are within 1e-9 of a long-double
+iteratively refined solve of the same system).
+
+A third figure is end to end: ``mgrs-design mc``'s per-sample work on the ``[uncertainty]``
+model (:func:`~mgrs_design.robust.loop_mc.evaluate_samples`: certified norm, margins, in-band
+index) with the kernel, against the same run with the kernel swapped for the dense anchor.
+
 Numba's one-time cost (compiling the kernel on the first call after an install or an edit of
 the kernel, loading the cache afterwards) is timed apart on the first call and excluded
 from the ratios. Each figure is the best of ``--repeats`` runs (the shared machine's load only
 ever adds time). Run with one BLAS thread:
-``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_freq.py [--repeats N]``.
+``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_freq.py [--repeats N]
+[--mc-samples N]``.
 """
 
 from __future__ import annotations
@@ -88,6 +98,7 @@ def _cold_compile() -> tuple[float, float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeats", type=int, default=20)
+    ap.add_argument("--mc-samples", type=int, default=40)
     args = ap.parse_args()
 
     t0 = time.perf_counter()
@@ -153,6 +164,41 @@ def main() -> None:
           f"{ev.method} path), {f.size} frequencies: / TB05AD = "
           f"{t_ev / t_tb:.3f}, / dense batched LU = {t_ev / t_dense:.3f} "
           f"(TB05AD / dense LU = {t_tb / t_dense:.3f})")
+
+    _mc_end_to_end(inp, args)
+
+
+def _mc_end_to_end(inp, args) -> None:
+    """``evaluate_samples`` per sample with the kernel / with the dense anchor swapped in."""
+    from mgrs_design.artifact.io import read_design
+    from mgrs_design.commands.mc import _loop_mc
+    from mgrs_design.linsys import freq
+    from mgrs_design.robust.loop_mc import evaluate_samples
+    from mgrs_design.robust.uncertainty import load_uncertainty
+
+    design = read_design(ROOT / "designs" / "drag_free.json")
+    n = args.mc_samples
+    mc = _loop_mc("drag_free", inp.mission, load_uncertainty(inp.mission.source), inp.weights,
+                  design, n, 0, 1e-4)
+    kernel = freq.hessenberg_resolvent
+
+    def dense(H, Bt, Ct, s, out):
+        freq._resolvent_solve(H, Bt, Ct, np.asarray(s, dtype=complex), out, 64)
+
+    evaluate_samples(mc, 0, 2)
+    times = {"kernel": [], "dense": []}
+    try:
+        for _ in range(2):
+            for name, fn in (("kernel", kernel), ("dense", dense)):
+                freq.hessenberg_resolvent = fn
+                t0 = time.perf_counter()
+                evaluate_samples(mc, 0, n)
+                times[name].append(time.perf_counter() - t0)
+    finally:
+        freq.hessenberg_resolvent = kernel
+    tk, td = min(times["kernel"]), min(times["dense"])
+    print(f"mc per-sample work ([uncertainty] model, {n} samples, one process): with the kernel "
+          f"/ with the dense LU = {tk / td:.3f} ({(td - tk) / n * 1e3:.1f} ms saved per sample)")
 
 
 if __name__ == "__main__":
