@@ -34,6 +34,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg as sla
 
 from ..errors import ConvergenceError, InputError
 from ..linsys import freqresp_arrays, hamiltonian, imag_axis_tol_default, imaginary_axis_frequencies
@@ -239,25 +240,20 @@ def evaluate(family: ClosedLoopFamily, samples: Samples, *, rtol: float = 1e-4, 
     better = cbest > best
     wgrid = np.where(better, cg[np.arange(st.size), jb], wbest)
     wbest = np.where(better, cw[np.arange(st.size), jb], wbest)
-    # -- the lower bound, re-evaluated exactly (direct solve, SVD) at each sample's peak -------
+    # -- per sample: the lower bound re-evaluated exactly at its peak (the sample's own
+    #    realization, reduced once to Hessenberg form), then ONE Hamiltonian test -------------
     B, C, D = family.B, family.C, family.D
-    n = family.nstates
-    wtry = np.stack([wbest, wgrid], axis=1)                      # parabola vertex, grid point
-    R = np.linalg.solve(1j * wtry[:, :, None, None] * np.eye(n) - A[st][:, None],
-                        np.broadcast_to(B.astype(complex), (st.size, 2) + B.shape))
-    sv = _sigma_exact(C @ R + D)
-    jw = np.argmax(sv, axis=1)
-    best = sv[np.arange(st.size), jw]
-    wbest = wtry[np.arange(st.size), jw]
     dnorm = float(np.linalg.norm(D, 2)) if D.size else 0.0
-    best = np.maximum(best, dnorm)
-    if not certify:
-        lower[st], peak[st], hinf[st] = best, wbest, np.nan
-        return SampleResults(stable, abscissa, hinf, lower, peak, tests)
-    # -- one Hamiltonian test per sample ------------------------------------------------------
     for pos, i in enumerate(st):
-        g_lo, w_lo = float(best[pos]), float(wbest[pos])
         Ai = A[i]
+        hess = sla.hessenberg(Ai, calc_q=True)
+        wtry = np.array([wbest[pos], wgrid[pos]])            # parabola vertex, grid point
+        sv = _sigma_exact(freqresp_arrays(Ai, B, C, D, 1j * wtry, hess=hess))
+        jw = int(np.argmax(sv))
+        g_lo, w_lo = max(float(sv[jw]), dnorm), float(wtry[jw])
+        if not certify:
+            lower[i], peak[i], hinf[i] = g_lo, w_lo, np.nan
+            continue
         for test in range(1, max_tests + 1):
             gamma = (1.0 + rtol) * g_lo
             H = hamiltonian(Ai, B, C, D, gamma)
@@ -267,7 +263,7 @@ def evaluate(family: ClosedLoopFamily, samples: Samples, *, rtol: float = 1e-4, 
                 break
             cand = np.concatenate([w, 0.5 * (w[:-1] + w[1:])]) if w.size > 1 else \
                 np.concatenate([w, 0.5 * w, 2.0 * w])
-            s_c = _sigma_exact(freqresp_arrays(Ai, B, C, D, 1j * cand))
+            s_c = _sigma_exact(freqresp_arrays(Ai, B, C, D, 1j * cand, hess=hess))
             j = int(np.argmax(s_c))
             if s_c[j] <= g_lo * (1.0 + 0.5 * rtol):
                 break                           # candidates were artefacts: bracket holds
