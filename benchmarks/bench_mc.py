@@ -168,7 +168,7 @@ def _certified_chunk(shared, a, b):
     for k in range(a, b):
         A, B, C, D = cl.at(deltas[k])
         if np.max(np.linalg.eigvals(A).real) < 0:
-            out[k - a] = certified_hinf(A, B, C, D, eng, deltas[k][cl.index], rtol=rtol)[0]
+            out[k - a] = certified_hinf(A, B, C, D, eng, rtol=rtol)[0]
     return out
 
 

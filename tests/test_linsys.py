@@ -155,3 +155,23 @@ def test_hinfsyn_takes_the_partition_from_the_plant():
         hinfsyn(P, 2)
     with pytest.raises(InputError, match="ncon"):
         hinfsyn(S, 1)
+
+
+def test_hamiltonian_family_equals_boyd_balakrishnan_kabamba_hamiltonian():
+    """HamiltonianFamily (SVD of D once) against :func:`hamiltonian` (eq. 5 of Boyd,
+    Balakrishnan and Kabamba 1989, two Cholesky factorizations): seeded systems with p > m,
+    p < m, a rank-deficient D and D = 0; gamma at or below sigma_max(D) gives None in both."""
+    from mgrs_design.linsys import HamiltonianFamily, hamiltonian
+
+    rng = np.random.default_rng(7)
+    for n, m, p, rank in ((6, 2, 3, 2), (5, 4, 2, 1), (4, 3, 3, 0), (7, 1, 1, 1)):
+        A = rng.standard_normal((n, n)) - 3 * np.eye(n)
+        B, C = rng.standard_normal((n, m)), rng.standard_normal((p, n))
+        D = rng.standard_normal((p, rank)) @ rng.standard_normal((rank, m)) * 0.3
+        fam = HamiltonianFamily(B, C, D)
+        dmax = np.linalg.norm(D, 2) if rank else 0.0
+        for gamma in (1.5 * dmax + 0.1, 10.0 * dmax + 2.0):
+            H0, H1 = hamiltonian(A, B, C, D, gamma), fam.at(A, gamma)
+            assert np.max(np.abs(H1 - H0)) <= 1e-12 * np.max(np.abs(H0))
+        if rank:
+            assert hamiltonian(A, B, C, D, dmax) is None and fam.at(A, dmax) is None

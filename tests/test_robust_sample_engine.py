@@ -21,8 +21,7 @@ from mgrs_design.linsys import freqresp_arrays
 from mgrs_design.performance import in_band_index
 from mgrs_design.robust.loop_mc import certified_hinf, engine_for, evaluate_samples
 from mgrs_design.robust.perturbed import perturbed_physical_plant
-from mgrs_design.robust.sample_engine import (certify_level, disk_margin_from_loop,
-                                              lft_response, lft_rows_response)
+from mgrs_design.robust.sample_engine import certify_level, disk_margin_from_loop, lft_response
 from mgrs_design.robust.uncertainty import load_uncertainty
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,12 +67,6 @@ def test_lft_of_the_shared_response_is_the_sample_response_dense_solve(loops, lo
         got = lft_response(eng.Naug, cl.n_delta, d)
         for k in range(eng.omega.size):     # per frequency, relative to that frequency's size
             assert _rel(got[k], ref[k]) < 1e-7
-        rows = list(mc.z_rows)
-        A, B, C, D = cl.at(delta)
-        ref_rows = _dense(A, B, C[rows], D[rows], 2 * math.pi * eng.f_band)
-        got_rows = lft_rows_response(eng.Nband, cl.n_delta, d)
-        for k in range(eng.f_band.size):
-            assert _rel(got_rows[k], ref_rows[k]) < 1e-7
 
 
 @pytest.mark.parametrize("loop", LOOPS)
@@ -86,7 +79,7 @@ def test_certified_hinf_brackets_slycot_ab13dd_and_is_attained(loops, loop):
     for delta in mc.deltas[:4]:
         A, B, C, D = cl.at(delta)
         assert np.max(np.linalg.eigvals(A).real) < 0
-        hi, lo, wpk = certified_hinf(A, B, C, D, eng, delta[cl.index], rtol=mc.rtol)
+        hi, lo, wpk = certified_hinf(A, B, C, D, eng, rtol=mc.rtol)
         ref = float(ct.linfnorm(ct.ss(A, B, C, D))[0])
         assert lo <= ref * (1 + 1e-9) and ref <= hi * (1 + 1e-9)
         assert hi <= lo * (1 + mc.rtol) * (1 + 1e-12)
@@ -102,7 +95,7 @@ def test_certified_hinf_is_above_a_dense_sweep(loops):
     w = np.concatenate([[0.0], np.geomspace(eng.omega[1], eng.omega[-1], 2000)])
     for delta in mc.deltas[:2]:
         A, B, C, D = cl.at(delta)
-        hi, lo, _ = certified_hinf(A, B, C, D, eng, delta[cl.index], rtol=mc.rtol)
+        hi, lo, _ = certified_hinf(A, B, C, D, eng, rtol=mc.rtol)
         s = np.linalg.svd(freqresp_arrays(A, B, C, D, 1j * w), compute_uv=False)[:, 0]
         assert np.max(s) <= hi
         assert np.max(s) >= lo * (1 - 1e-3)     # the sweep comes close to the attained peak
@@ -224,7 +217,7 @@ def test_certified_hinf_falls_back_to_the_full_iteration(loops, monkeypatch):
     delta = mc.deltas[1]
     A, B, C, D = cl.at(delta)
     monkeypatch.setattr(loop_mc, "certify_level", lambda *a, **k: None)
-    hi, lo, _ = loop_mc.certified_hinf(A, B, C, D, eng, delta[cl.index], rtol=mc.rtol)
+    hi, lo, _ = loop_mc.certified_hinf(A, B, C, D, eng, rtol=mc.rtol)
     ref = float(ct.linfnorm(ct.ss(A, B, C, D))[0])
     assert lo <= ref * (1 + 1e-9) and ref <= hi * (1 + 1e-9)
 

@@ -14,8 +14,8 @@ import scipy.linalg as sla
 
 from .arrays import as_arrays
 
-__all__ = ["hamiltonian", "imaginary_axis_frequencies", "has_imaginary_eig", "cayley",
-           "imag_axis_tol_default"]
+__all__ = ["hamiltonian", "HamiltonianFamily", "imaginary_axis_frequencies",
+           "has_imaginary_eig", "cayley", "imag_axis_tol_default"]
 
 #: Default relative distance, in units of the Hamiltonian's norm times sqrt(machine epsilon),
 #: below which an eigenvalue counts as lying on the imaginary axis. Eigenvalues of a
@@ -67,6 +67,51 @@ def hamiltonian(A, B, C, D, gamma):
     H = np.block([[F, -gamma * (B @ RinvBt)],
                   [gamma * (C.T @ SinvC), -F.T]])
     return H
+
+
+class HamiltonianFamily:
+    """:func:`hamiltonian` for many ``(A, gamma)`` sharing one ``B, C, D``.
+
+    With the singular value decomposition ``D = U Sigma V^T`` computed once,
+    ``R^-1 = V diag(1 / (sigma_i^2 - gamma^2)) V^T`` and ``S^-1`` likewise, so each call costs
+    a few ``n x n x m`` products instead of two Cholesky factorizations and four solves
+    (the batched Monte Carlo of the drag-free loop changes only ``A`` between samples).
+
+    Parameters
+    ----------
+    B, C, D : array_like
+        Input, output and feedthrough matrices.
+    """
+
+    def __init__(self, B, C, D):
+        B, C, D = (np.asarray(x, dtype=float) for x in (B, C, D))
+        p, m = D.shape
+        U, sv, Vt = np.linalg.svd(D) if D.size else (np.eye(p), np.zeros(0), np.eye(m))
+        k = sv.size
+        self._sm = np.zeros(m)
+        self._sm[:k] = sv
+        self._sp = np.zeros(p)
+        self._sp[:k] = sv
+        self._dmax = float(sv[0]) if k else 0.0
+        self._BV = B @ Vt.T                       # n x m
+        UtC = U.T @ C                             # p x n
+        self._UtC = UtC
+        self._SUtC = np.zeros((m, C.shape[1]))    # Sigma^T U^T C = V^T D^T C
+        self._SUtC[:k] = sv[:, None] * UtC[:k]
+
+    def at(self, A, gamma):
+        """The Hamiltonian of ``(A, B, C, D)`` at ``gamma`` (``None`` when ``gamma <=
+        sigma_max(D)``, as :func:`hamiltonian`)."""
+        g2 = float(gamma) ** 2
+        if not g2 > self._dmax ** 2:
+            return None
+        dm = 1.0 / (self._sm ** 2 - g2)           # eigenvalues of R^-1 (negative)
+        dp = 1.0 / (self._sp ** 2 - g2)           # of S^-1
+        BVd = self._BV * dm[None, :]
+        F = np.asarray(A, dtype=float) - BVd @ self._SUtC
+        G = -gamma * (BVd @ self._BV.T)
+        Q = gamma * ((self._UtC.T * dp[None, :]) @ self._UtC)
+        return np.block([[F, G], [Q, -F.T]])
 
 
 def imaginary_axis_frequencies(H, tol: float = imag_axis_tol_default):

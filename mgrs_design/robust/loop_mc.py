@@ -37,7 +37,7 @@ from ..linsys import freqresp_arrays
 from ..performance import in_band_index
 from .loop_robustness import LoopModel, delay_margin_response, frequency_grid
 from .sample_engine import (build_engine, certify_level, disk_margin_from_loop, lft_response,
-                            lft_rows_response, refine_peak)
+                            refine_peak)
 
 __all__ = ["Requirements", "LoopMc", "draw_deltas", "certified_hinf", "evaluate_samples",
            "engine_for", "worst_case_search",
@@ -90,26 +90,31 @@ def engine_for(mc: LoopMc):
 
     in_band_index(record, list(range(len(mc.z_rows))), list(mc.row_names), mc.band_hz,
                   weight=mc.weight, points_per_decade=mc.in_band_points_per_decade)
-    return build_engine(mc.model.closed, mc.model.K, mc.omega, rows=mc.z_rows,
-                        f_band=grid["f"])
+    return build_engine(mc.model.closed, mc.model.K, mc.omega, f_band=grid["f"])
 
 
-def certified_hinf(A, B, C, D, eng, d, *, rtol: float = 1e-4) -> tuple[float, float, float]:
+def certified_hinf(A, B, C, D, eng, *, rtol: float = 1e-4,
+                   hess=None) -> tuple[float, float, float]:
     """``(upper, lower, w_peak)`` with ``lower <= ||N||inf <= upper = (1 + rtol) lower_0``.
 
-    ``A, B, C, D`` is the stable sample ``N(delta)`` in the coordinates of ``eng.closed`` and
-    ``d = delta[eng.closed.index]``. The grid of ``eng`` (the LFT of the shared ``N_aug(j w)``)
-    locates the peak, :func:`~.sample_engine.refine_peak` refines it by direct solves on the
-    sample's own realization (``lower`` is a value of ``sigma_max(N(j w_peak))``, attained),
+    ``A, B, C, D`` is the stable sample ``N(delta)`` in the coordinates of ``eng.closed``. Its
+    own response on the grid of ``eng`` (one Hessenberg reduction, then the compiled
+    Hessenberg solve of :func:`mgrs_design.linsys.freqresp_arrays`, about three times cheaper
+    here than the LFT of the shared ``N_aug(j w)`` with its 45 channels) locates the peak,
+    :func:`~.sample_engine.refine_peak` refines it by further direct solves (``lower`` is a
+    value of ``sigma_max(N(j w_peak))``, attained),
     and :func:`~.sample_engine.certify_level` certifies ``upper`` by one Hamiltonian test (a
-    few at most); failing that, :func:`mgrs_design.hinf.norm.linf_norm` decides.
+    few at most); failing that, :func:`mgrs_design.hinf.norm.linf_norm` decides. ``hess`` is
+    an optional precomputed ``scipy.linalg.hessenberg(A, calc_q=True)``.
     """
-    s = np.linalg.svd(lft_response(eng.Naug, eng.closed.n_delta, d), compute_uv=False)[:, 0]
-    hess = sla.hessenberg(A, calc_q=True)
+    if hess is None:
+        hess = sla.hessenberg(A, calc_q=True)
 
     def sig(w):
         N = freqresp_arrays(A, B, C, D, 1j * np.asarray(w, dtype=float), hess=hess)
         return np.linalg.svd(N, compute_uv=False)[:, 0]
+
+    s = sig(eng.omega)
 
     lower, peak = refine_peak(sig, eng.omega, s, int(np.argmax(s)), ftol=rtol / 10)
     d0 = float(np.linalg.norm(D, 2)) if D.size else 0.0
@@ -130,8 +135,8 @@ def _one(mc: LoopMc, eng, delta) -> tuple:
     absc = float(np.max(np.linalg.eigvals(A).real))
     if not absc < 0:
         return (False, absc, math.inf, math.inf, math.nan, 0.0, 0.0, math.nan, False)
-    d = np.asarray(delta, dtype=float)[cl.index]
-    hi, lo, wpk = certified_hinf(A, B, C, D, eng, d, rtol=mc.rtol)
+    hess = sla.hessenberg(A, calc_q=True)
+    hi, lo, wpk = certified_hinf(A, B, C, D, eng, rtol=mc.rtol, hess=hess)
     # the loop gain at the plant input, L = -K G, from the physical part (15 states drag-free)
     M = model.physical.S(delta)
     n, m, ny = model.physical.nstates, model.K[2].shape[0], model.K[1].shape[1]
@@ -140,14 +145,14 @@ def _one(mc: LoopMc, eng, delta) -> tuple:
     Ljw = -eng.Kjw @ Gjw
     dm = disk_margin_from_loop(Ljw)
     dmg = delay_margin_response(Ljw, eng.w_margin)
-    r = cl.n_delta
     nrows = len(mc.z_rows)
+    rows = list(mc.z_rows)
 
     def rows_response(f):
+        # the sample's own realization (compiled Hessenberg solve, the side of the q rows):
+        # five times cheaper here than the LFT of the shared in-band response
         f = np.asarray(f, dtype=float)
-        if f.shape == eng.f_band.shape and np.array_equal(f, eng.f_band):
-            return lft_rows_response(eng.Nband, r, d)
-        return freqresp_arrays(A, B, C[list(mc.z_rows)], D[list(mc.z_rows)], 2j * math.pi * f)
+        return freqresp_arrays(A, B, C[rows], D[rows], 2j * math.pi * f, hess=hess)
 
     idx = in_band_index(rows_response, list(range(nrows)),
                         [mc.row_names[i] for i in mc.z_rows], mc.band_hz, weight=mc.weight,
@@ -216,7 +221,7 @@ def worst_case_search(mc: LoopMc, metrics: np.ndarray, *, starts: int = 3,
             best_x, best_f = np.asarray(res.x, dtype=float), float(res.fun)
     A, B, C, D = cl.at(best_x)
     stable = bool(np.max(np.linalg.eigvals(A).real) < 0)
-    hinf = (certified_hinf(A, B, C, D, eng, best_x[cl.index], rtol=mc.rtol)[0] if stable
+    hinf = (certified_hinf(A, B, C, D, eng, rtol=mc.rtol)[0] if stable
             else math.inf)
     theta = cl.coords.physical(best_x)
     return {"hinf": _finite(hinf), "stable": stable, "evaluations": int(count),

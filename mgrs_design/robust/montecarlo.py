@@ -37,7 +37,8 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import ConvergenceError, InputError
-from ..linsys import freqresp_arrays, hamiltonian, imag_axis_tol_default, imaginary_axis_frequencies
+from ..linsys import (HamiltonianFamily, freqresp_arrays, imag_axis_tol_default,
+                      imaginary_axis_frequencies)
 from .box import Samples
 from .family import ClosedLoopFamily, plant_perturbation
 
@@ -244,6 +245,7 @@ def evaluate(family: ClosedLoopFamily, samples: Samples, *, rtol: float = 1e-4, 
     #    realization, reduced once to Hessenberg form), then ONE Hamiltonian test -------------
     B, C, D = family.B, family.C, family.D
     dnorm = float(np.linalg.norm(D, 2)) if D.size else 0.0
+    ham = HamiltonianFamily(B, C, D)              # B, C, D are the same for every sample
     for pos, i in enumerate(st):
         Ai = A[i]
         hess = sla.hessenberg(Ai, calc_q=True)
@@ -256,7 +258,7 @@ def evaluate(family: ClosedLoopFamily, samples: Samples, *, rtol: float = 1e-4, 
             continue
         for test in range(1, max_tests + 1):
             gamma = (1.0 + rtol) * g_lo
-            H = hamiltonian(Ai, B, C, D, gamma)
+            H = ham.at(Ai, gamma)
             w = imaginary_axis_frequencies(H, imag_tol)
             tests[i] = test
             if w.size == 0:

@@ -8,11 +8,14 @@ is the realization of the frequency-wise LFT),
 
     N(delta)(j w) = N22(j w) + N21(j w) Delta (I - N11(j w) Delta)^-1 N12(j w),
 
-so :class:`Engine` evaluates ``N_aug(j w)`` once per loop on the sweep grid and on the in-band
-grid (batched Hessenberg solves of the 93-state loop), and a sample costs one small
-``r x r`` solve per frequency (``r`` the LFT channels) instead of an ``n``-state resolvent with
-``m`` right-hand sides. The controller response ``K(j w)`` of the margins is fixed too; only the
-physical part (15 states for drag-free) is evaluated per sample.
+so :class:`Engine` evaluates ``N_aug(j w)`` once per loop on the sweep grid, and the
+worst-case search scores a point by one small ``r x r`` solve per frequency (``r`` the LFT
+channels). The per-sample metrics of :mod:`.loop_mc` evaluate the sample's own realization
+instead: one Hessenberg reduction of ``A(delta)``, then the compiled Hessenberg solve of
+:func:`mgrs_design.linsys.freqresp_arrays` at each frequency (O(n^2) per point: on the 77-state
+drag-free loop with its 45 LFT channels about three times cheaper than the LFT on the sweep
+grid and five times cheaper on the in-band grid). The controller response ``K(j w)`` of the
+margins is fixed; only the physical part (15 states for drag-free) is evaluated per sample.
 
 Nothing here is an approximation the certificate relies on: the grid locates the peak; the
 peak value reported as the lower bound of ``||N||inf`` is re-evaluated by a direct solve on the
@@ -32,7 +35,7 @@ import numpy as np
 from ..linsys import balance_states, freqresp_arrays
 from ..linsys.hamiltonian import hamiltonian, imaginary_axis_frequencies
 
-__all__ = ["Engine", "build_engine", "lft_response", "lft_rows_response", "certify_level",
+__all__ = ["Engine", "build_engine", "lft_response", "certify_level",
            "refine_peak", "disk_margin_from_loop"]
 
 
@@ -57,8 +60,6 @@ class Engine:
     f_band : ndarray
         The in-band grid (Hz), exactly the one :func:`mgrs_design.performance.in_band_index`
         builds.
-    Nband : ndarray, shape (Fb, r + q, r + m)
-        ``N_aug`` rows ``[z_Delta; z[rows]]`` on ``f_band``.
     """
 
     closed: object
@@ -67,10 +68,9 @@ class Engine:
     w_margin: np.ndarray
     Kjw: np.ndarray
     f_band: np.ndarray
-    Nband: np.ndarray
 
 
-def build_engine(closed, K, omega, *, rows=(), f_band=None) -> Engine:
+def build_engine(closed, K, omega, *, f_band=None) -> Engine:
     """The shared data of one loop (see :class:`Engine`).
 
     Parameters
@@ -80,12 +80,9 @@ def build_engine(closed, K, omega, *, rows=(), f_band=None) -> Engine:
         The continuous controller ``(A, B, C, D)``.
     omega : array_like
         Sweep grid (rad/s); its positive part is the margins' grid.
-    rows : sequence of int
-        Performance rows of the in-band index.
     f_band : array_like, optional
         In-band grid (Hz).
     """
-    r = closed.n_delta
     A, B, C, D = closed.at(np.zeros(len(closed.coords.space.names)))
     sc = balance_states(A, B, C) if A.size else np.ones(0)
     cl = replace(closed, A=closed.A * sc[None, :] / sc[:, None], B=closed.B / sc[:, None],
@@ -95,9 +92,7 @@ def build_engine(closed, K, omega, *, rows=(), f_band=None) -> Engine:
     wm = w[w > 0]
     Kjw = freqresp_arrays(*K, 1j * wm)
     fb = np.zeros(0) if f_band is None else np.asarray(f_band, dtype=float)
-    sel = np.concatenate([np.arange(r), r + np.asarray(rows, dtype=int)])
-    Nband = freqresp_arrays(cl.A, cl.B, cl.C[sel], cl.D[sel], 2j * math.pi * fb)
-    return Engine(cl, w, Naug, wm, Kjw, fb, Nband)
+    return Engine(cl, w, Naug, wm, Kjw, fb)
 
 
 def lft_response(Naug: np.ndarray, r: int, d: np.ndarray) -> np.ndarray:
@@ -110,19 +105,6 @@ def lft_response(Naug: np.ndarray, r: int, d: np.ndarray) -> np.ndarray:
     M = np.eye(r)[None] - N11 * d[None, None, :]
     X = np.linalg.solve(M, N12)
     return N22 + (N21 * d[None, None, :]) @ X
-
-
-def lft_rows_response(Nrows: np.ndarray, r: int, d: np.ndarray) -> np.ndarray:
-    """The same LFT when ``Nrows`` holds only some output rows below the ``r`` Delta rows
-    (solved from the left: ``q`` right-hand sides instead of ``m``)."""
-    if r == 0:
-        return Nrows.copy()
-    N11, N12 = Nrows[:, :r, :r], Nrows[:, :r, r:]
-    N21, N22 = Nrows[:, r:, :r], Nrows[:, r:, r:]
-    M = np.eye(r)[None] - N11 * d[None, None, :]
-    # Y = N21 Delta M^-1  <=>  M^T Y^T = (N21 Delta)^T
-    Yt = np.linalg.solve(np.swapaxes(M, 1, 2), np.swapaxes(N21 * d[None, None, :], 1, 2))
-    return N22 + np.swapaxes(Yt, 1, 2) @ N12
 
 
 def _sigma_direct(A, B, C, D, w, hess) -> np.ndarray:
