@@ -5,7 +5,8 @@ The naive loop (rebuild P with python-control, close it with ``StateSpace.lft``,
 in the output); the batched engine runs on every sample. The ratio is the figure of merit (both
 measured in the same process, on the same machine load). Run from the repository root:
 
-    .venv/bin/python benchmarks/bench_mc.py [--samples 10000] [--jobs 2] [--naive 20]
+    .venv/bin/python benchmarks/bench_mc.py [--samples 10000] [--model-samples 10000] [--jobs 2]
+        [--naive 20]
 """
 
 from __future__ import annotations
@@ -22,8 +23,10 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--naive", type=int, default=20, help="naive-loop subset size")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--model-samples", type=int, default=400,
-                    help="samples of the uncertainty-model run (all 20 parameters)")
+    ap.add_argument("--model-samples", type=int, default=10000,
+                    help="samples of the uncertainty-model run (all 20 parameters); the timed "
+                         "region includes starting the worker processes, as a real run does, "
+                         "so a few hundred samples measure mostly that start-up")
     ap.add_argument("--model-only", action="store_true",
                     help="only the uncertainty-model comparison (skip the Sec. 6.2 box run)")
     args = ap.parse_args(argv)

@@ -259,7 +259,7 @@ def evaluate(family: ClosedLoopFamily, samples: Samples, *, rtol: float = 1e-4, 
         for test in range(1, max_tests + 1):
             gamma = (1.0 + rtol) * g_lo
             H = ham.at(Ai, gamma)
-            w = imaginary_axis_frequencies(H, imag_tol)
+            w = imaginary_axis_frequencies(H, imag_tol, structured=True)
             tests[i] = test
             if w.size == 0:
                 break

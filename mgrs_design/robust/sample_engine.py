@@ -184,7 +184,7 @@ def certify_level(A, B, C, D, lower: float, peak: float, sig, *, rtol: float,
         H = hamiltonian(A, B, C, D, gamma)
         if H is None:
             return None
-        f = imaginary_axis_frequencies(H, **kw)
+        f = imaginary_axis_frequencies(H, structured=True, **kw)
         if f.size == 0:
             return gamma, lower, peak, t
         f = np.unique(f)
