@@ -175,3 +175,20 @@ def test_hamiltonian_family_equals_boyd_balakrishnan_kabamba_hamiltonian():
             assert np.max(np.abs(H1 - H0)) <= 1e-12 * np.max(np.abs(H0))
         if rank:
             assert hamiltonian(A, B, C, D, dmax) is None and fam.at(A, dmax) is None
+
+
+def test_hessenberg_response_equals_freqresp_arrays_and_its_rows():
+    """HessenbergResponse (one reduction, many calls) against freqresp_arrays (reduces at every
+    call) on a seeded stable system: the same compiled solve, so equal to rounding; rows()
+    gives the output subset."""
+    rng = np.random.default_rng(11)
+    A, B, C, D = (
+        rng.standard_normal((9, 9)) - 4 * np.eye(9), rng.standard_normal((9, 3)),
+        rng.standard_normal((4, 9)), rng.standard_normal((4, 3)))
+    s = 1j * np.array([0.0, 0.3, 2.0, 40.0])
+    R = ls.HessenbergResponse(A, B, C, D)
+    ref = ls.freqresp_arrays(A, B, C, D, s)
+    assert np.max(np.abs(R(s) - ref)) <= 1e-12 * np.max(np.abs(ref))
+    assert np.max(np.abs(R.rows([1, 3])(s) - ref[:, [1, 3]])) <= 1e-12 * np.max(np.abs(ref))
+    sv = np.linalg.svd(ref, compute_uv=False)[:, 0]
+    assert np.allclose(R.sigma_max(s.imag), sv, rtol=1e-12)

@@ -20,7 +20,8 @@ from .balance import balance_states
 from .hessenberg_kernel import (hessenberg_apply, hessenberg_resolvent, hessenberg_rows,
                                 reversed_transpose)
 
-__all__ = ["FrequencyEvaluator", "freqresp", "sigma", "freqresp_arrays", "sigma_max",
+__all__ = ["FrequencyEvaluator", "HessenbergResponse", "freqresp", "sigma", "freqresp_arrays",
+           "sigma_max",
            "frequency_grid", "dedupe_frequencies", "system_scales_rad"]
 
 _EPS = np.finfo(float).eps
@@ -92,6 +93,48 @@ def freqresp_arrays(A, B, C, D, s, *, hess=None, transform: str = "hessenberg",
     else:
         raise ValueError(f"transform must be 'hessenberg' or 'none', found {transform!r}")
     return out
+
+
+class HessenbergResponse:
+    """``C (s I - A)^-1 B + D`` of one system at many sets of points, after ONE Hessenberg
+    reduction (the compiled solve of :func:`freqresp_arrays` without re-validating and
+    re-transforming ``B`` and ``C`` at every call: the peak refinements of the Monte Carlo
+    evaluate a sample one or two frequencies at a time).
+
+    Parameters
+    ----------
+    A, B, C, D : ndarray
+        State-space matrices (float).
+    hess : tuple, optional
+        A precomputed ``scipy.linalg.hessenberg(A, calc_q=True)``.
+    """
+
+    def __init__(self, A, B, C, D, hess=None):
+        A, B, C, D = as_arrays((A, B, C, D), name="system")
+        H, Q = sla.hessenberg(A, calc_q=True) if hess is None else hess
+        self.hess = (H, Q)
+        self._H, self._Bt, self._Ct, self._D = H, Q.T @ B, C @ Q, D
+
+    def rows(self, rows) -> "HessenbergResponse":
+        """The same system restricted to the outputs ``rows`` (shares the reduction)."""
+        r = object.__new__(HessenbergResponse)
+        r.hess = self.hess
+        idx = list(rows)
+        r._H, r._Bt, r._Ct, r._D = self._H, self._Bt, self._Ct[idx], self._D[idx]
+        return r
+
+    def __call__(self, s) -> np.ndarray:
+        """The response at the complex points ``s``, shape ``(len(s), p, m)``."""
+        s = np.atleast_1d(np.asarray(s, dtype=complex))
+        out = np.empty((s.size,) + self._D.shape, dtype=complex)
+        out[:] = self._D
+        if self._H.shape[0]:
+            hessenberg_resolvent(self._H, self._Bt, self._Ct, s, out)
+        return out
+
+    def sigma_max(self, w) -> np.ndarray:
+        """Largest singular value at the real frequencies ``w`` (rad/s)."""
+        return _largest_sv(self(1j * np.asarray(w, dtype=float)))
 
 
 def _largest_sv(G) -> np.ndarray:

@@ -30,10 +30,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 
 from ..hinf.norm import linf_norm
-from ..linsys import freqresp_arrays
+from ..linsys import HessenbergResponse, freqresp_arrays
 from ..performance import in_band_index
 from .loop_robustness import LoopModel, delay_margin_response, frequency_grid
 from .sample_engine import (build_engine, certify_level, disk_margin_from_loop, lft_response,
@@ -105,15 +104,10 @@ def certified_hinf(A, B, C, D, eng, *, rtol: float = 1e-4,
     value of ``sigma_max(N(j w_peak))``, attained),
     and :func:`~.sample_engine.certify_level` certifies ``upper`` by one Hamiltonian test (a
     few at most); failing that, :func:`mgrs_design.hinf.norm.linf_norm` decides. ``hess`` is
-    an optional precomputed ``scipy.linalg.hessenberg(A, calc_q=True)``.
+    an optional precomputed ``scipy.linalg.hessenberg(A, calc_q=True)``; every frequency
+    response goes through one :class:`mgrs_design.linsys.HessenbergResponse`.
     """
-    if hess is None:
-        hess = sla.hessenberg(A, calc_q=True)
-
-    def sig(w):
-        N = freqresp_arrays(A, B, C, D, 1j * np.asarray(w, dtype=float), hess=hess)
-        return np.linalg.svd(N, compute_uv=False)[:, 0]
-
+    sig = HessenbergResponse(A, B, C, D, hess=hess).sigma_max
     s = sig(eng.omega)
 
     lower, peak = refine_peak(sig, eng.omega, s, int(np.argmax(s)), ftol=rtol / 10)
@@ -135,8 +129,8 @@ def _one(mc: LoopMc, eng, delta) -> tuple:
     absc = float(np.max(np.linalg.eigvals(A).real))
     if not absc < 0:
         return (False, absc, math.inf, math.inf, math.nan, 0.0, 0.0, math.nan, False)
-    hess = sla.hessenberg(A, calc_q=True)
-    hi, lo, wpk = certified_hinf(A, B, C, D, eng, rtol=mc.rtol, hess=hess)
+    resp = HessenbergResponse(A, B, C, D)
+    hi, lo, wpk = certified_hinf(A, B, C, D, eng, rtol=mc.rtol, hess=resp.hess)
     # the loop gain at the plant input, L = -K G, from the physical part (15 states drag-free)
     M = model.physical.S(delta)
     n, m, ny = model.physical.nstates, model.K[2].shape[0], model.K[1].shape[1]
@@ -146,13 +140,12 @@ def _one(mc: LoopMc, eng, delta) -> tuple:
     dm = disk_margin_from_loop(Ljw)
     dmg = delay_margin_response(Ljw, eng.w_margin)
     nrows = len(mc.z_rows)
-    rows = list(mc.z_rows)
+    # the sample's own realization (compiled Hessenberg solve, the side of the q rows): five
+    # times cheaper here than the LFT of the shared in-band response
+    band = resp.rows(mc.z_rows)
 
     def rows_response(f):
-        # the sample's own realization (compiled Hessenberg solve, the side of the q rows):
-        # five times cheaper here than the LFT of the shared in-band response
-        f = np.asarray(f, dtype=float)
-        return freqresp_arrays(A, B, C[rows], D[rows], 2j * math.pi * f, hess=hess)
+        return band(2j * math.pi * np.asarray(f, dtype=float))
 
     idx = in_band_index(rows_response, list(range(nrows)),
                         [mc.row_names[i] for i in mc.z_rows], mc.band_hz, weight=mc.weight,

@@ -34,10 +34,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 
 from ..errors import ConvergenceError, InputError
-from ..linsys import (HamiltonianFamily, freqresp_arrays, imag_axis_tol_default,
+from ..linsys import (HamiltonianFamily, HessenbergResponse, imag_axis_tol_default,
                       imaginary_axis_frequencies)
 from .box import Samples
 from .family import ClosedLoopFamily, plant_perturbation
@@ -113,10 +112,6 @@ def _woodbury(data, dA):
     M = np.eye(3) - dA @ G_FE
     X = np.linalg.solve(M, dA @ G_FB)
     return N0 + G_CE @ X
-
-
-def _sigma_exact(N):
-    return np.linalg.svd(N, compute_uv=False)[..., 0]
 
 
 def evaluate(family: ClosedLoopFamily, samples: Samples, *, rtol: float = 1e-4, peaks: int = 3,
@@ -248,9 +243,9 @@ def evaluate(family: ClosedLoopFamily, samples: Samples, *, rtol: float = 1e-4, 
     ham = HamiltonianFamily(B, C, D)              # B, C, D are the same for every sample
     for pos, i in enumerate(st):
         Ai = A[i]
-        hess = sla.hessenberg(Ai, calc_q=True)
+        resp = HessenbergResponse(Ai, B, C, D)
         wtry = np.array([wbest[pos], wgrid[pos]])            # parabola vertex, grid point
-        sv = _sigma_exact(freqresp_arrays(Ai, B, C, D, 1j * wtry, hess=hess))
+        sv = resp.sigma_max(wtry)
         jw = int(np.argmax(sv))
         g_lo, w_lo = max(float(sv[jw]), dnorm), float(wtry[jw])
         if not certify:
@@ -265,7 +260,7 @@ def evaluate(family: ClosedLoopFamily, samples: Samples, *, rtol: float = 1e-4, 
                 break
             cand = np.concatenate([w, 0.5 * (w[:-1] + w[1:])]) if w.size > 1 else \
                 np.concatenate([w, 0.5 * w, 2.0 * w])
-            s_c = _sigma_exact(freqresp_arrays(Ai, B, C, D, 1j * cand, hess=hess))
+            s_c = resp.sigma_max(cand)
             j = int(np.argmax(s_c))
             if s_c[j] <= g_lo * (1.0 + 0.5 * rtol):
                 break                           # candidates were artefacts: bracket holds
