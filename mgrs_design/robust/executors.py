@@ -59,6 +59,19 @@ def _ignore_sigint(parent: int | None = None) -> None:
         threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
 
 
+#: The payload every task of this worker's pool shares (the family, or ``map_chunks``'s
+#: ``shared``), unpickled once when the worker starts (:func:`_init_worker`) instead of with
+#: every chunk: the drag-free family's grid responses are 3.5 MB and ``mc``'s samples 1.6 MB,
+#: which per chunk cost more serialization than the chunk's own work. Set only in workers.
+_SHARED: dict = {}
+
+
+def _init_worker(parent: int | None, shared) -> None:
+    """Pool initializer: :func:`_ignore_sigint`, then keep ``shared`` for the tasks."""
+    _ignore_sigint(parent)
+    _SHARED["payload"] = shared
+
+
 def _exit_with_parent(parent: int, period_s: float = 1.0) -> None:
     """End this process (status 1) once its parent ``parent`` has gone (checked every
     ``period_s``: the process is then adopted by another one)."""
@@ -111,6 +124,11 @@ def _stop_pool(pool) -> None:
 def _evaluate_chunk(family: ClosedLoopFamily, samples: Samples, options: dict) -> SampleResults:
     with single_thread_blas():
         return evaluate(family, samples, **options)
+
+
+def _evaluate_shared_chunk(a: int, b: int) -> SampleResults:
+    family, samples, options = _SHARED["payload"]
+    return _evaluate_chunk(family, samples[a:b], options)
 
 
 def _progress(total: int):
@@ -172,11 +190,11 @@ def run_chunks(family: ClosedLoopFamily, samples: Samples, *, executor: str = "l
             import multiprocessing as mp
 
             pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"),
-                                          initializer=_ignore_sigint,
-                                          initargs=(os.getpid(),))
+                                          initializer=_init_worker,
+                                          initargs=(os.getpid(), (family, samples, options)))
             try:
                 with _sigint_blocked():
-                    futs = {pool.submit(_evaluate_chunk, family, samples[a:b], options): k
+                    futs = {pool.submit(_evaluate_shared_chunk, a, b): k
                             for k, (a, b) in enumerate(bounds)}
                 for fut in cf.as_completed(futs):
                     done(futs[fut], fut.result())
@@ -229,6 +247,10 @@ def _map_chunk(fn, shared, a: int, b: int):
         return fn(shared, a, b)
 
 
+def _map_shared_chunk(fn, a: int, b: int):
+    return _map_chunk(fn, _SHARED["payload"], a, b)
+
+
 def map_chunks(fn, shared, count: int, *, executor: str = "local", jobs: int = 1,
                scheduler=None, chunk_size: int = CHUNK_SIZE) -> list:
     """``[fn(shared, a, b) for (a, b) in chunk_bounds(count, chunk_size)]`` in order, on the same
@@ -245,11 +267,11 @@ def map_chunks(fn, shared, count: int, *, executor: str = "local", jobs: int = 1
         import multiprocessing as mp
 
         pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"),
-                                      initializer=_ignore_sigint,
-                                      initargs=(os.getpid(),))
+                                      initializer=_init_worker,
+                                      initargs=(os.getpid(), shared))
         try:
             with _sigint_blocked():
-                futs = [pool.submit(_map_chunk, fn, shared, a, b) for (a, b) in bounds]
+                futs = [pool.submit(_map_shared_chunk, fn, a, b) for (a, b) in bounds]
             out = [f.result() for f in futs]
         except BaseException:
             _stop_pool(pool)
