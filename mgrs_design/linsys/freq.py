@@ -133,8 +133,15 @@ class HessenbergResponse:
         return out
 
     def sigma_max(self, w) -> np.ndarray:
-        """Largest singular value at the real frequencies ``w`` (rad/s)."""
-        return _largest_sv(self(1j * np.asarray(w, dtype=float)))
+        """Largest singular value at the real frequencies ``w`` (rad/s): the square root of
+        the largest eigenvalue of the smaller Gram matrix (``eigvalsh``; as accurate as the
+        SVD for the largest singular value, and cheaper batched); ``inf`` on a pole."""
+        G = self(1j * np.asarray(w, dtype=float))
+        if not (G.shape[1] and G.shape[2]) or not np.all(np.isfinite(G)):
+            return _largest_sv(G)
+        Gh = np.conj(np.swapaxes(G, 1, 2))
+        M = Gh @ G if G.shape[2] <= G.shape[1] else G @ Gh
+        return np.sqrt(np.maximum(np.linalg.eigvalsh(M)[:, -1], 0.0))
 
 
 def _largest_sv(G) -> np.ndarray:

@@ -123,7 +123,7 @@ class ClosedLoopFamily:
 
 
 def closed_loop_family(P, partition, K, plant_states, *, m_inv: float, omega0, omega_dot0,
-                       stiffness0, points_per_decade: int = 12, span_decades: float = 1.0,
+                       stiffness0, points_per_decade: int = 8, span_decades: float = 1.0,
                        step: int = 4, levels: int = 2) -> ClosedLoopFamily:
     """Precompute the nominal closed loop for batched evaluation.
 
@@ -142,7 +142,9 @@ def closed_loop_family(P, partition, K, plant_states, *, m_inv: float, omega0, o
     omega0, omega_dot0, stiffness0 : array_like, shape (3,)
         Parameters ``P`` was built with (``stiffness0`` is the diagonal of K).
     points_per_decade : int
-        Density of the log-spaced sweep.
+        Density of the log-spaced sweep (it only locates the peaks: 8 and 12 per decade give
+        the same peaks on the drag-free loop to 5e-6 and one Hamiltonian test per sample,
+        measured on 2000 samples of the Sec. 6.2 box).
     span_decades : float
         The sweep covers the nominal closed-loop pole magnitudes widened by this many decades on
         each side.

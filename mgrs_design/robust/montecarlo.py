@@ -114,7 +114,7 @@ def _woodbury(data, dA):
     return N0 + G_CE @ X
 
 
-def evaluate(family: ClosedLoopFamily, samples: Samples, *, rtol: float = 1e-4, peaks: int = 3,
+def evaluate(family: ClosedLoopFamily, samples: Samples, *, rtol: float = 1e-4, peaks: int = 2,
              max_tests: int = 8,
              imag_tol: float = IMAG_AXIS_TOL_DEFAULT, certify: bool = True,
              max_batch: int = 256) -> SampleResults:
