@@ -12,6 +12,7 @@ import scipy.linalg as sla
 
 from .errors import CertificationError
 from .linsys import as_arrays, is_stable, sample_time, sigma_max, spectral_abscissa
+from .linsys.schur import ordered_schur
 
 __all__ = ["balanced_realization", "Balanced"]
 
@@ -107,7 +108,7 @@ def balanced_realization(A, B, C, D, *, dt=None, hsv_rtol=None, split_rtol=None,
         Winv = W = np.eye(n)
         At = A
     else:
-        T, Z, sdim = sla.schur(A, output="real", sort=stable)
+        T, Z, sdim = ordered_schur(A, stable)
         ns = int(sdim)
         X = sla.solve_sylvester(T[:ns, :ns], -T[ns:, ns:], -T[:ns, ns:]) if 0 < ns < n \
             else np.zeros((ns, n - ns))

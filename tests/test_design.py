@@ -20,6 +20,7 @@ import pytest
 from helpers import ROOT
 from mgrs_design.cli import main
 from mgrs_design.design import design_loops, scaled_realization
+from mgrs_design.linsys import freqresp_arrays
 
 INPUTS = ("mission.toml", "thrusters.toml", "drag_free.toml", "pitch.toml", "roll_yaw.toml")
 
@@ -41,9 +42,15 @@ def made(tmp_path_factory):
 
 def _freqresp(sys, f):
     """Frequency response on a power-of-two diagonally balanced realization (an exact
-    similarity; unbalanced SI matrices lose digits at the micro-hertz end of the grid)."""
+    similarity; unbalanced SI matrices lose digits at the micro-hertz end of the grid), by
+    a dense LU solve per frequency (numpy). Not SLICOT TB05AD (``frequency_response``): it
+    reduces to Hessenberg form first, whose normwise backward error on this graded matrix
+    over-estimates the reduced roll/yaw loop's sigma_max at 6.8e-8 Hz by 3e-6 relative (0.7301900
+    against 0.7301878, the DC value C A^-1 B + D and AB13DD's norm), more than the 1e-6 this
+    test allows."""
     sys = scaled_realization(sys)
-    return np.moveaxis(sys.frequency_response(2 * np.pi * f).frdata, 2, 0)
+    A, B, C, D = (np.asarray(getattr(sys, k), dtype=float) for k in "ABCD")
+    return freqresp_arrays(A, B, C, D, 2j * np.pi * np.asarray(f), transform="none")
 
 
 def _sweep_peak(sys, f):

@@ -192,3 +192,19 @@ def test_hessenberg_response_equals_freqresp_arrays_and_its_rows():
     assert np.max(np.abs(R.rows([1, 3])(s) - ref[:, [1, 3]])) <= 1e-12 * np.max(np.abs(ref))
     sv = np.linalg.svd(ref, compute_uv=False)[:, 0]
     assert np.allclose(R.sigma_max(s.imag), sv, rtol=1e-12)
+
+
+def test_ordered_schur_is_scipy_schur_and_restores_the_signal_mask():
+    """ordered_schur against scipy.linalg.schur(sort=...) on a seeded matrix (the same dgees
+    call: identical output); SIGINT is unblocked again afterwards."""
+    import signal
+
+    import scipy.linalg as sla
+
+    from mgrs_design.linsys.schur import ordered_schur
+
+    M = np.random.default_rng(5).standard_normal((8, 8))
+    T, Z, k = ordered_schur(M, lambda re, im: re < 0)
+    T0, Z0, k0 = sla.schur(M, output="real", sort=lambda re, im: re < 0)
+    assert k == k0 and np.array_equal(T, T0) and np.array_equal(Z, Z0)
+    assert signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, set())

@@ -22,7 +22,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg as sla
+
+from ..linsys.schur import ordered_schur
 
 __all__ = ["Tolerances", "Feasibility", "parrott_bound", "riccati_feasibility",
            "central_controller", "stabilizing_solution"]
@@ -98,7 +99,7 @@ def stabilizing_solution(Hm, tol: Tolerances):
         return np.zeros((0, 0)), "", figs
     scale = np.linalg.norm(Hm, 1)
     thr = tol.axis * scale
-    T, Z, sdim = sla.schur(Hm, output="real", sort=lambda re, im: re < -thr)
+    T, Z, sdim = ordered_schur(Hm, lambda re, im: re < -thr)
     d = np.diag(T)  # real parts (2x2 blocks are standardized with equal diagonal)
     figs["axis_distance"] = float(np.min(np.abs(d)) / scale) if scale > 0 else 0.0
     if sdim != n:
