@@ -16,7 +16,7 @@ True
 from .arrays import as_arrays, finite_or_none, sample_time, skew
 from .balance import balance_states, scale_states
 from .freq import (FrequencyEvaluator, HessenbergResponse, dedupe_frequencies, freqresp,
-                   freqresp_arrays,
+                   freqresp_arrays, largest_singular_values,
                    frequency_grid, sigma, sigma_max, system_scales_rad)
 from .hamiltonian import (HamiltonianFamily, cayley, hamiltonian, has_imaginary_eig,
                           imag_axis_tol_default,
@@ -30,7 +30,7 @@ from .stability import is_stable, spectral_abscissa
 __all__ = [
     "as_arrays", "finite_or_none", "skew", "sample_time", "balance_states", "scale_states",
     "FrequencyEvaluator", "HessenbergResponse", "freqresp", "freqresp_arrays", "sigma",
-    "sigma_max", "frequency_grid",
+    "sigma_max", "largest_singular_values", "frequency_grid",
     "dedupe_frequencies", "system_scales_rad", "hamiltonian", "HamiltonianFamily",
     "imaginary_axis_frequencies",
     "has_imaginary_eig", "cayley", "imag_axis_tol_default", "lft", "closed_loop_arrays",

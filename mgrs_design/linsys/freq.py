@@ -21,7 +21,7 @@ from .hessenberg_kernel import (hessenberg_apply, hessenberg_resolvent, hessenbe
                                 reversed_transpose)
 
 __all__ = ["FrequencyEvaluator", "HessenbergResponse", "freqresp", "sigma", "freqresp_arrays",
-           "sigma_max",
+           "sigma_max", "largest_singular_values",
            "frequency_grid", "dedupe_frequencies", "system_scales_rad"]
 
 _EPS = np.finfo(float).eps
@@ -139,9 +139,16 @@ class HessenbergResponse:
         G = self(1j * np.asarray(w, dtype=float))
         if not (G.shape[1] and G.shape[2]) or not np.all(np.isfinite(G)):
             return _largest_sv(G)
-        Gh = np.conj(np.swapaxes(G, 1, 2))
-        M = Gh @ G if G.shape[2] <= G.shape[1] else G @ Gh
-        return np.sqrt(np.maximum(np.linalg.eigvalsh(M)[:, -1], 0.0))
+        return largest_singular_values(G)
+
+
+def largest_singular_values(G) -> np.ndarray:
+    """Largest singular value of every ``G[..., :, :]`` (finite), from the largest eigenvalue
+    of the smaller Gram matrix (batched ``eigvalsh``): as accurate as the SVD for the largest
+    singular value, and cheaper on many small matrices."""
+    Gh = np.conj(np.swapaxes(G, -1, -2))
+    M = Gh @ G if G.shape[-1] <= G.shape[-2] else G @ Gh
+    return np.sqrt(np.maximum(np.linalg.eigvalsh(M)[..., -1], 0.0))
 
 
 def _largest_sv(G) -> np.ndarray:

@@ -13,6 +13,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .arrays import as_arrays
+from .hamiltonian_eig import hamiltonian_eigenvalues
 
 __all__ = ["hamiltonian", "HamiltonianFamily", "imaginary_axis_frequencies",
            "has_imaginary_eig", "cayley", "imag_axis_tol_default"]
@@ -122,7 +123,6 @@ def imaginary_axis_frequencies(H, tol: float = imag_axis_tol_default, *,
     about 0.75 of the time of ``dgeev`` here; :func:`.hamiltonian_eig.hamiltonian_eigenvalues`),
     the default with LAPACK ``dgeev``. Either way the tolerance is the same."""
     if structured:
-        from .hamiltonian_eig import hamiltonian_eigenvalues
         lam = hamiltonian_eigenvalues(H)[0]
     else:
         lam = np.linalg.eigvals(H)

@@ -5,8 +5,9 @@ For every sample (normalized parameters ``delta`` drawn uniformly in ``[-1, 1]^p
 closed loop ``N(delta) = F_u(N_aug, Delta)`` of :class:`~.perturbed.ClosedLoopLft` gives
 
 * closed-loop stability (eigenvalues of ``A(delta)``);
-* the certified ``||N||inf`` (:func:`certified_hinf`): the grid sweep of the shared
-  :class:`~.sample_engine.Engine` locates the peak, a bounded parabolic refinement by direct
+* the certified ``||N||inf`` (:func:`certified_hinf`): the sample's own response on the sweep
+  grid of the shared :class:`~.sample_engine.Engine` (one Hessenberg reduction of ``A(delta)``,
+  then compiled Hessenberg solves) locates the peak, a bounded parabolic refinement by direct
   solves gives a value actually attained (the lower bound), then ONE Hamiltonian
   imaginary-axis test at ``(1 + rtol)`` times it certifies the upper end of the bracket (Boyd,
   Balakrishnan and Kabamba 1989) with the Bruinsma and Steinbuch (1990) sign check of its
@@ -17,7 +18,7 @@ closed loop ``N(delta) = F_u(N_aug, Delta)`` of :class:`~.perturbed.ClosedLoopLf
   (:func:`~.sample_engine.disk_margin_from_loop`,
   :func:`~.loop_robustness.delay_margin_response`);
 * the in-band performance index of :func:`mgrs_design.performance.in_band_index` (its rows of
-  ``N(delta)`` from the LFT of the shared in-band response).
+  ``N(delta)`` from the same Hessenberg form).
 
 The requirements a sample must meet: stable, ``||N||inf < 1``, disk margin ``alpha >=
 [margins] disk_input_alpha`` and delay margin ``>= [margins] delay_margin_samples`` controller
@@ -80,20 +81,12 @@ def draw_deltas(nparam: int, count: int, seed: int) -> np.ndarray:
 
 def engine_for(mc: LoopMc):
     """The :class:`~.sample_engine.Engine` of ``mc`` (sweep grid ``mc.omega``, margins on its
-    positive part, the in-band grid of :func:`mgrs_design.performance.in_band_index`)."""
-    grid = {}
-
-    def record(f):
-        grid["f"] = np.asarray(f, dtype=float)
-        return np.zeros((grid["f"].size, len(mc.z_rows), 1))
-
-    in_band_index(record, list(range(len(mc.z_rows))), list(mc.row_names), mc.band_hz,
-                  weight=mc.weight, points_per_decade=mc.in_band_points_per_decade)
-    return build_engine(mc.model.closed, mc.model.K, mc.omega, f_band=grid["f"])
+    positive part)."""
+    return build_engine(mc.model.closed, mc.model.K, mc.omega)
 
 
 def certified_hinf(A, B, C, D, eng, *, rtol: float = 1e-4,
-                   hess=None) -> tuple[float, float, float]:
+                   response=None) -> tuple[float, float, float]:
     """``(upper, lower, w_peak)`` with ``lower <= ||N||inf <= upper = (1 + rtol) lower_0``.
 
     ``A, B, C, D`` is the stable sample ``N(delta)`` in the coordinates of ``eng.closed``. Its
@@ -103,11 +96,11 @@ def certified_hinf(A, B, C, D, eng, *, rtol: float = 1e-4,
     :func:`~.sample_engine.refine_peak` refines it by further direct solves (``lower`` is a
     value of ``sigma_max(N(j w_peak))``, attained),
     and :func:`~.sample_engine.certify_level` certifies ``upper`` by one Hamiltonian test (a
-    few at most); failing that, :func:`mgrs_design.hinf.norm.linf_norm` decides. ``hess`` is
-    an optional precomputed ``scipy.linalg.hessenberg(A, calc_q=True)``; every frequency
-    response goes through one :class:`mgrs_design.linsys.HessenbergResponse`.
+    few at most); failing that, :func:`mgrs_design.hinf.norm.linf_norm` decides. Every frequency
+    response goes through one :class:`mgrs_design.linsys.HessenbergResponse` of the sample
+    (``response`` when the caller already has it).
     """
-    sig = HessenbergResponse(A, B, C, D, hess=hess).sigma_max
+    sig = (response or HessenbergResponse(A, B, C, D)).sigma_max
     s = sig(eng.omega)
 
     lower, peak = refine_peak(sig, eng.omega, s, int(np.argmax(s)), ftol=rtol / 10)
@@ -130,7 +123,7 @@ def _one(mc: LoopMc, eng, delta) -> tuple:
     if not absc < 0:
         return (False, absc, math.inf, math.inf, math.nan, 0.0, 0.0, math.nan, False)
     resp = HessenbergResponse(A, B, C, D)
-    hi, lo, wpk = certified_hinf(A, B, C, D, eng, rtol=mc.rtol, hess=resp.hess)
+    hi, lo, wpk = certified_hinf(A, B, C, D, eng, rtol=mc.rtol, response=resp)
     # the loop gain at the plant input, L = -K G, from the physical part (15 states drag-free)
     M = model.physical.S(delta)
     n, m, ny = model.physical.nstates, model.K[2].shape[0], model.K[1].shape[1]

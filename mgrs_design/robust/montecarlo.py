@@ -37,7 +37,7 @@ import numpy as np
 
 from ..errors import ConvergenceError, InputError
 from ..linsys import (HamiltonianFamily, HessenbergResponse, imag_axis_tol_default,
-                      imaginary_axis_frequencies)
+                      imaginary_axis_frequencies, largest_singular_values)
 from .box import Samples
 from .family import ClosedLoopFamily, plant_perturbation
 
@@ -88,20 +88,6 @@ class SampleResults:
 
     def as_arrays(self) -> dict:
         return {f: getattr(self, f) for f in self.FIELDS}
-
-
-def _sigma_sweep(N):
-    """Largest singular value of every N (..., p, m) on the sweep grids, from the largest
-    eigenvalue of the small Hermitian ``N^H N`` (batched ``eigvalsh``).
-
-    Exact to rounding: the drag-free curve has two or three nearly equal singular values (three
-    nearly identical axes), where a few power iterations under-estimate ``sigma_max`` by up to
-    1 % and steer the refinement to the wrong local maximum (then a second Hamiltonian test is
-    spent); measured on 256 samples of the Sec. 6.2 box: 26 % needed two to four tests with six
-    power iterations, none with this."""
-    M = np.conj(np.swapaxes(N, -1, -2)) @ N if N.shape[-1] <= N.shape[-2] else \
-        N @ np.conj(np.swapaxes(N, -1, -2))
-    return np.sqrt(np.maximum(np.linalg.eigvalsh(M)[..., -1], 0.0))
 
 
 def _woodbury(data, dA):
@@ -181,8 +167,8 @@ def evaluate(family: ClosedLoopFamily, samples: Samples, *, rtol: float = 1e-4, 
     stride = family.step ** family.levels
     ci = np.arange(0, grid.size, stride)
     d = dAs[st][:, None]                    # (s, 1, 3, 6)
-    sig = _sigma_sweep(_woodbury(tuple(x[ci] for x in data), d))     # (s, kc)
-    sig0 = _sigma_sweep(_woodbury(family.dc_data, d))[:, 0]
+    sig = largest_singular_values(_woodbury(tuple(x[ci] for x in data), d))     # (s, kc)
+    sig0 = largest_singular_values(_woodbury(family.dc_data, d))[:, 0]
     k = np.argmax(sig, axis=1)
     best = sig[np.arange(st.size), k]
     wbest = grid[ci[k]]
@@ -207,7 +193,7 @@ def evaluate(family: ClosedLoopFamily, samples: Samples, *, rtol: float = 1e-4, 
         h = span // family.step              # this level's spacing on the finest grid
         offs = np.arange(-family.step, family.step + 1) * h
         cand = np.clip(pos[:, None] + offs[None, :], 0, grid.size - 1)   # (c, 2 step + 1)
-        vals = _sigma_sweep(_woodbury(tuple(x[cand] for x in data), dd[:, None]))
+        vals = largest_singular_values(_woodbury(tuple(x[cand] for x in data), dd[:, None]))
         j = np.argmax(vals, axis=1)
         pos = cand[np.arange(cand.shape[0]), j]
         fval = vals[np.arange(cand.shape[0]), j]
@@ -215,7 +201,7 @@ def evaluate(family: ClosedLoopFamily, samples: Samples, *, rtol: float = 1e-4, 
     # parabola through the finest-grid neighbours (log-frequency) for the final frequency
     lo_, hi_ = np.clip(pos - 1, 0, grid.size - 1), np.clip(pos + 1, 0, grid.size - 1)
     trip = np.stack([lo_, pos, hi_], axis=1)
-    tv = _sigma_sweep(_woodbury(tuple(x[trip] for x in data), dd[:, None]))
+    tv = largest_singular_values(_woodbury(tuple(x[trip] for x in data), dd[:, None]))
     xa, xb, xc = (np.log(grid[trip[:, i]]) for i in range(3))
     fa, fb, fc = tv[:, 0], tv[:, 1], tv[:, 2]
     num = (xb - xa) ** 2 * (fb - fc) - (xb - xc) ** 2 * (fb - fa)

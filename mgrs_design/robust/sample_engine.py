@@ -57,9 +57,6 @@ class Engine:
         Positive grid of the disk and delay margins (rad/s).
     Kjw : ndarray, shape (Fm, controls, measurements)
         The controller response on ``w_margin``.
-    f_band : ndarray
-        The in-band grid (Hz), exactly the one :func:`mgrs_design.performance.in_band_index`
-        builds.
     """
 
     closed: object
@@ -67,10 +64,9 @@ class Engine:
     Naug: np.ndarray
     w_margin: np.ndarray
     Kjw: np.ndarray
-    f_band: np.ndarray
 
 
-def build_engine(closed, K, omega, *, f_band=None) -> Engine:
+def build_engine(closed, K, omega) -> Engine:
     """The shared data of one loop (see :class:`Engine`).
 
     Parameters
@@ -80,8 +76,6 @@ def build_engine(closed, K, omega, *, f_band=None) -> Engine:
         The continuous controller ``(A, B, C, D)``.
     omega : array_like
         Sweep grid (rad/s); its positive part is the margins' grid.
-    f_band : array_like, optional
-        In-band grid (Hz).
     """
     A, B, C, D = closed.at(np.zeros(len(closed.coords.space.names)))
     sc = balance_states(A, B, C) if A.size else np.ones(0)
@@ -91,8 +85,7 @@ def build_engine(closed, K, omega, *, f_band=None) -> Engine:
     Naug = freqresp_arrays(cl.A, cl.B, cl.C, cl.D, 1j * w)
     wm = w[w > 0]
     Kjw = freqresp_arrays(*K, 1j * wm)
-    fb = np.zeros(0) if f_band is None else np.asarray(f_band, dtype=float)
-    return Engine(cl, w, Naug, wm, Kjw, fb)
+    return Engine(cl, w, Naug, wm, Kjw)
 
 
 def lft_response(Naug: np.ndarray, r: int, d: np.ndarray) -> np.ndarray:
