@@ -9,6 +9,11 @@ STAMP  := $(VENV)/.installed-stamp
 PYTEST_ARGS ?=
 # Small dense matrices on a shared 2-core machine: threaded BLAS only adds noise and overhead.
 export OPENBLAS_NUM_THREADS ?= 1
+# The same BLAS kernels on every x86-64 machine with AVX2: OpenBLAS picks its kernels by CPU
+# (AVX-512 ones on a Skylake-X, others on a Zen), and the last digits of a design, so its bytes,
+# follow them (measured: gamma of roll/yaw 9.7e-6 apart between two machines). With one kernel
+# set `make designs` and `check --rebuild` give the same bytes everywhere.
+export OPENBLAS_CORETYPE ?= Haswell
 
 .PHONY: venv designs test test-all bench check docs sim-figures lint clean sync-template
 

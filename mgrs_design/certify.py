@@ -32,15 +32,22 @@ __all__ = ["verify_discrete_loop", "discrete_hinfnorm", "sweep_peak", "design_fa
            "check_design", "second_norm", "margin_gate_failures", "GAMMA_RTOL_DEFAULT",
            "DISCRETE_RTOL_DEFAULT", "NORM_CROSS_RTOL_DEFAULT", "MARGIN_RTOL_DEFAULT"]
 
-GAMMA_RTOL_DEFAULT = 1e-9
-"""Relative agreement asked between a stored norm and its recomputation. The recomputation is
-the same computation on the bit-identical matrices read back from the file (``repr`` floats), so
-it reproduces the stored value to rounding; 1e-9 leaves room for another BLAS and still fails a
-change in the 7th significant digit (a relative change of at least 1e-7)."""
+GAMMA_RTOL_DEFAULT = 1e-7
+"""Relative agreement asked between a stored norm and its recomputation: the width of the
+bracket the recomputation certifies (:func:`mgrs_design.hinf.hinfnorm` at ``rtol=1e-7``). The
+recomputation runs on the bit-identical matrices read back from the file (``repr`` floats); on
+the same machine it reproduces the stored value exactly, but another BLAS (another CPU's
+OpenBLAS kernels) takes another path through the bisection and may land anywhere in that
+bracket: measured 1.05e-9 on roll/yaw between the AVX-512 machine that wrote the committed set
+of 16 Dec 2026 and an AVX2 one. Both values lie in brackets of that width above the true norm,
+so they agree to it; an edit of the 7th significant digit (at least 1e-7 relative) still
+fails."""
 
 DISCRETE_RTOL_DEFAULT = 1e-9
 """Agreement of the stored and recomputed discrete controller, relative to the largest entry of
-the recomputed ``[A B; C D]`` (same reasoning as :data:`GAMMA_RTOL_DEFAULT`)."""
+the recomputed ``[A B; C D]``, after both are brought to one sign convention for their states
+(:func:`_sign_canonical`: a balanced realization is unique only up to the sign of each state,
+and another BLAS may flip one)."""
 
 NORM_CROSS_RTOL_DEFAULT = 1e-6
 """Relative agreement asked between the engine's ``||N||inf`` (Hamiltonian bisection,
@@ -153,8 +160,11 @@ def _discretization_failures(design, rtol: float) -> list[str]:
     want = controller_discrete(K.A, K.B, K.C, K.D, design.dt,
                                delay_samples=design.delay_samples, realization=real)
     scale = max(float(np.max(np.abs(want[k]), initial=0.0)) for k in "ABCD")
-    for k in "ABCD":
-        got, ref = np.asarray(getattr(Kd, k)), np.asarray(want[k])
+    got_all = [np.asarray(getattr(Kd, k), dtype=float) for k in "ABCD"]
+    ref_all = [np.asarray(want[k], dtype=float) for k in "ABCD"]
+    if all(g.shape == r.shape for g, r in zip(got_all, ref_all)):
+        got_all, ref_all = _sign_canonical(*got_all), _sign_canonical(*ref_all)
+    for k, got, ref in zip("ABCD", got_all, ref_all):
         if got.shape != ref.shape:
             return [f"{design.path}: controller.discrete.{k}: expected shape {ref.shape} of the "
                     f"Tustin + {design.delay_samples}-sample-delay discretization of "
@@ -168,6 +178,20 @@ def _discretization_failures(design, rtol: float) -> list[str]:
                         f"controller.continuous), found {got[i]!r}; differs by {err:.3g} > "
                         f"{rtol:g} x {scale:.3g}"]
     return []
+
+
+def _sign_canonical(A, B, C, D):
+    """``(S A S, S B, C S, D)`` with ``S = diag(+-1)`` chosen so that, for every state, the
+    entry of largest magnitude among its row of ``B`` and its column of ``C`` is positive (an
+    exact similarity: only signs change). Two realizations that differ by the signs of their
+    states (a balanced realization is unique only up to them) become the same matrices."""
+    n = A.shape[0]
+    if n == 0:
+        return A, B, C, D
+    M = np.hstack([B, C.T])
+    j = np.argmax(np.abs(M), axis=1)
+    s = np.where(M[np.arange(n), j] < 0, -1.0, 1.0)
+    return s[:, None] * A * s[None, :], s[:, None] * B, C * s[None, :], D
 
 
 def _margin_disagreements(stored, fresh, rtol: float, where: str = "metrics.margins"):

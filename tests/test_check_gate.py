@@ -97,6 +97,28 @@ def test_tamper_discrete_controller_with_header_regenerated_fails(root, capsys):
     assert any("pitch.json: controller.discrete.B[0, 0]" in e and "Tustin" in e for e in err), err
 
 
+def test_discrete_controller_with_a_state_sign_flipped_still_passes(root, capsys):
+    """A balanced realization is unique only up to the sign of each state (another BLAS may
+    flip one: measured on drag-free between two machines). Flipping state 3 of the exported
+    drag-free controller (the exact similarity S = diag(1, 1, 1, -1, 1, ...)) leaves the same
+    controller, which the gate must accept; the tamper tests above show that it still refuses
+    a changed coefficient."""
+    import numpy as np
+
+    def edit(doc):
+        kd = doc["controller"]["discrete"]
+        A, B, C = (np.array(kd[k], dtype=float) for k in "ABC")
+        s = np.ones(A.shape[0])
+        s[3] = -1.0
+        kd["A"] = (s[:, None] * A * s[None, :]).tolist()
+        kd["B"] = (s[:, None] * B).tolist()
+        kd["C"] = (C * s[None, :]).tolist()
+    _edit(root, "drag_free", edit, header=True)
+    rc, out, err = _run(capsys, "check", "--root", root)
+    assert rc == 0 and err == [], err
+    assert out.count("ok ") == 3
+
+
 def test_tamper_discrete_controller_is_refused_by_simulate_c(root, capsys, monkeypatch):
     def edit(doc):
         doc["controller"]["discrete"]["B"][0][0] *= 1.001

@@ -123,7 +123,11 @@ def test_tampered_stored_margin_is_caught(root):
     assert ("metrics.margins disagree with the margins recomputed from the file's matrices"
             in fails[0])
     assert "metrics.margins.discrete.disk_input.alpha: stored" in fails[0]
-    assert repr(before["alpha"]) in fails[0]        # the recomputed value is the original
+    # the recomputed value is the original: exactly on the machine that wrote the set, to the
+    # margin computation's 1e-9 refinement on another BLAS (measured 7.6e-14)
+    got = float(re.search(r"disk_input\.alpha: stored \S+, recomputed (\S+?)[,;)]?(?:\s|$)",
+                          fails[0]).group(1))
+    assert got == pytest.approx(before["alpha"], rel=1e-9)
 
 
 def test_second_norm_method_on_analytic_systems():

@@ -13,6 +13,8 @@ scalings of every input and output drawn from 10**U(-3, 3).
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -191,6 +193,28 @@ def test_zhou_a1_double_integrator_in_any_coordinates(seed):
     for p in (good, _transform(rng, good)):
         _check(p)
     bad = _double_integrator(measure_position=False)
-    for p in (bad, _transform(rng, bad)):
-        with pytest.raises(AssumptionError, match=r"A1: \(C2, A\) is not detectable.*0 rad/s"):
-            _check(p)
+    with pytest.raises(AssumptionError, match=r"A1: \(C2, A\) is not detectable.*0 rad/s"):
+        _check(bad)
+    # In coordinates of condition 1e4 the Jordan block's eigenvalues split by about
+    # sqrt(eps * 1e4): whether rounding leaves the undetectable one inside the axis band
+    # depends on the BLAS (the machine of 16 Dec 2026 refused all four seeds, an AVX2 one
+    # two). Either the check refuses, or it reports the mode as unresolved with a detectability margin of 0
+    # (the documented contract of :func:`_classify`) and the synthesis refuses the plant: the
+    # wrong design never passes.
+    moved = _transform(rng, bad)
+    try:
+        got = _check(moved)
+    except AssumptionError as exc:
+        assert re.search(r"A1: \(C2, A\) is not detectable.*0 rad/s", str(exc)), exc
+    else:
+        assert got["a1_unresolved"] >= 1 and got["a1_detectability_margin"] == 0.0, got
+        import control as ct
+
+        from mgrs_design.errors import CertificationError, ConvergenceError
+        from mgrs_design.hinf import hinfsyn
+
+        A, B1, B2, C1, C2, D11, D12, D21, D22 = moved
+        P = ct.ss(A, np.hstack([B1, B2]), np.vstack([C1, C2]),
+                  np.block([[D11, D12], [D21, D22]]))
+        with pytest.raises((AssumptionError, CertificationError, ConvergenceError)):
+            hinfsyn(P, 1, 1)

@@ -5,7 +5,8 @@ implementation of the same LP, itself checked against scipy's HiGHS and cvxpy in
 ``test_thrusters_allocator.py``). Both are driven with the same seeded wrench sequences,
 including commands outside the achievable set (the HiGHS fallback) and commands beyond the
 thrust bounds of single thrusters (saturated vertices), and must give the same solution: the
-same method, the same feasibility flag, the same pivot count, thrusts equal to rounding
+same method, the same feasibility flag, the same pivot count (one degenerate pivot apart at
+most without smoothing, where the LP has alternative optimal bases), thrusts equal to rounding
 (the dual simplex's own primal tolerance ``rtol`` relative to ``t_max``).
 """
 
@@ -49,7 +50,16 @@ def _compare(cfg, wrenches, **kw):
     worst, methods, infeasible, saturated = 0.0, set(), 0, 0
     for F in wrenches:
         x, y = a.allocate(F), r.allocate(F)
-        assert (x.method, x.feasible, x.iterations) == (y.method, y.feasible, y.iterations)
+        assert (x.method, x.feasible) == (y.method, y.feasible)
+        if kw.get("smoothing", 0.0) > 0:
+            assert x.iterations == y.iterations
+        else:
+            # without smoothing the fuel LP is degenerate (optimal bases with the same thrusts):
+            # whether the warm basis already passes the optimality test, or needs one
+            # degenerate pivot, depends on a reduced cost at rounding level, i.e. on the BLAS
+            # (identical counts on the machine of 16 Dec 2026, 48 of 2000 calls one pivot
+            # apart on an AVX2 one); the thrusts below must agree either way
+            assert abs(x.iterations - y.iterations) <= 1
         worst = max(worst, np.abs(x.thrust - y.thrust).max() / cfg.t_max_n)
         methods.add(x.method)
         infeasible += not x.feasible

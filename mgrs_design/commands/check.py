@@ -43,6 +43,7 @@ Exit status: 0 all pass, 1 a check failed, 2 a design file is corrupt (unreadabl
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -79,7 +80,7 @@ def register(subparsers) -> None:
                         "parent of the current directory holding weights/mission.toml)")
     p.add_argument("--gamma-rtol", type=relative_tolerance, default=None,
                    help="relative agreement of stored and recomputed norms (default "
-                        "mgrs_design.certify.GAMMA_RTOL_DEFAULT, 1e-9)")
+                        "mgrs_design.certify.GAMMA_RTOL_DEFAULT, 1e-7)")
     p.add_argument("--norm-rtol", type=relative_tolerance, default=None,
                    help="relative agreement of the engine's norm and the second method's "
                         "(SLICOT AB13DD / sweep; default "
@@ -108,9 +109,12 @@ def _rebuild_failures(root: Path, loops) -> list[str]:
         except OSError:
             got = None
         if got != text:
+            hint = ("" if got is None or os.environ.get("OPENBLAS_CORETYPE") else
+                    " (the last digits depend on the CPU's BLAS kernels: the committed set is "
+                    "made with OPENBLAS_CORETYPE=Haswell, as `make` sets it)")
             fails.append(f"{path}: rebuild: expected the bytes re-synthesized from the current "
                          f"inputs, found {'no file' if got is None else 'different bytes'}; "
-                         "run mgrs-design design all")
+                         f"run mgrs-design design all{hint}")
     return fails
 
 
