@@ -77,7 +77,7 @@ def main(argv=None) -> int:
 
 
 def _uncertainty_model(inp, design, args) -> None:
-    """The same comparison over the ``[uncertainty]`` model (20 parameters, 93 states).
+    """The same comparison over the ``[uncertainty]`` model (20 parameters, 77 states).
 
     1. Certified ``||N||inf`` (the figure of merit of this benchmark): the ``mc`` engine
        (stability and the certified norm of :func:`~mgrs_design.robust.loop_mc.certified_hinf`,
@@ -170,7 +170,7 @@ def _certified_chunk(shared, a, b):
     out = np.full(b - a, np.inf)
     for k in range(a, b):
         A, B, C, D = cl.at(deltas[k])
-        if np.max(np.linalg.eigvals(A).real) < 0:
+        if eng.spectral_abscissa(A) < 0:
             out[k - a] = certified_hinf(A, B, C, D, eng, rtol=rtol)[0]
     return out
 

@@ -74,3 +74,30 @@ def test_axis_frequencies_agree_with_dgeev_on_a_lightly_damped_mode():
     assert w1.size == 2 and np.allclose(w1, w0, rtol=1e-10)
     g = np.abs(1.0 / (-(w1 ** 2) + 0.02j * w1 + 1.0))
     assert np.allclose(g, 10.0, rtol=1e-10)
+
+
+@needs_mb03xd
+def test_hamiltonian_blocks_are_the_assembled_hamiltonian_and_give_the_same_crossings():
+    """:func:`hamiltonian_blocks` is Boyd, Balakrishnan and Kabamba's eq. (5) as
+    :func:`hamiltonian` assembles it (reference, to 1e-13 relative), with D nonzero; the
+    block-wise axis test finds the same crossings; below sigma_max(D) both give None."""
+    from mgrs_design.linsys import hamiltonian_blocks, imaginary_axis_block_frequencies
+
+    rng = np.random.default_rng(11)
+    n, m, p = 12, 3, 4
+    A = rng.standard_normal((n, n)) - 4.0 * np.eye(n)
+    B, C = rng.standard_normal((n, m)), rng.standard_normal((p, n))
+    D = 0.1 * rng.standard_normal((p, m))
+    w = np.geomspace(1e-2, 1e2, 400)
+    peak = max(np.linalg.svd(C @ np.linalg.solve(1j * x * np.eye(n) - A, B) + D,
+                             compute_uv=False)[0] for x in w)
+    for gamma in (0.5 * peak, 0.9 * peak, 2.0 * peak):
+        H = hamiltonian(A, B, C, D, gamma)
+        F, G, Q = hamiltonian_blocks(A, B, C, D, gamma)
+        assert np.max(np.abs(np.block([[F, G], [Q, -F.T]]) - H)) <= 1e-13 * np.max(np.abs(H))
+        f0 = imaginary_axis_frequencies(H, structured=True)
+        f1 = imaginary_axis_block_frequencies(F, G, Q)
+        assert f1.size == f0.size and np.allclose(f1, f0, rtol=1e-10)
+        assert (f1.size > 0) == (gamma < peak)
+    dmax = float(np.linalg.norm(D, 2))
+    assert hamiltonian_blocks(A, B, C, D, 0.99 * dmax) is None

@@ -2,7 +2,7 @@
 one line "at any moment"; a Ctrl-C must not wait minutes for the running chunks).
 
 Source of the expectation: the CLI's documented exit status (README: Ctrl-C prints one line and
-exits 130). Measured before the fix: the parent exited 130 but its two spawned workers, which
+exits 130). Measured before the fix: the parent exited 130 but its two worker processes, which
 ignore SIGINT, kept computing their 50-sample chunks for about a minute with the parent's
 stderr still open, so a caller reading the output waited for them.
 """
@@ -81,8 +81,10 @@ def test_mc_workers_end_when_the_parent_is_killed(tmp_path):
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and len(workers) < 2:
         time.sleep(0.5)
+        # forked workers (Linux) carry the parent's command line, spawned ones "spawn_main";
+        # the only other child a pool may have is multiprocessing's resource tracker
         workers = [c for c in _children_of(proc.pid)
-                   if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes()]
+                   if b"resource_tracker" not in Path(f"/proc/{c}/cmdline").read_bytes()]
     if proc.poll() is not None:
         pytest.skip("the run ended before its workers were seen")
     assert workers, "no worker processes seen"

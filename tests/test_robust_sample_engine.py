@@ -241,3 +241,54 @@ def test_worst_case_search_starts_from_the_worst_samples_and_climbs(loops):
     A, B, C, D = cl.at(x)
     ref = float(ct.linfnorm(ct.ss(A, B, C, D))[0])
     assert ref <= res["hinf"] * (1 + 1e-6)
+
+
+@pytest.mark.parametrize("loop", LOOPS)
+def test_spectral_abscissa_of_the_varying_blocks_is_that_of_the_whole_matrix(loops, loop):
+    """The eigenvalues of a block-triangular matrix are those of its diagonal blocks
+    (analytic), so the varying blocks of A(delta) plus the nominal fixed ones give the
+    spectral abscissa of LAPACK dgeev on the whole A(delta) (reference), here to 1e-9 of the
+    spectrum's scale, at the module's samples and at the box corners +-1; the fixed blocks
+    are not empty (else the test would prove nothing)."""
+    mc, eng, _ = loops[loop]
+    p = len(eng.closed.coords.space.names)
+    pts = list(mc.deltas) + [np.ones(p), -np.ones(p)]
+    assert 0 < eng.varying.size < eng.closed.A.shape[0]
+    for d in pts:
+        A = eng.closed.at(d)[0]
+        lam = np.linalg.eigvals(A)
+        ref = float(np.max(lam.real))
+        assert abs(eng.spectral_abscissa(A) - ref) <= 1e-9 * float(np.max(np.abs(lam)))
+
+
+def test_varying_diagonal_blocks_keep_the_fixed_eigenvalues_under_any_perturbation():
+    """A seeded block lower-triangular A (blocks of 2, 3 and 2 states, the middle one
+    perturbed through E X F with E and F confined to its rows and columns): the function
+    returns the middle block as varying, and for random X the spectrum of A + E X F is the
+    union of eig of its varying principal submatrix and eig of A on the fixed states
+    (analytic property of block-triangular matrices; reference dgeev of the whole matrix)."""
+    from mgrs_design.linsys import varying_diagonal_blocks
+
+    rng = np.random.default_rng(7)
+    A = np.zeros((7, 7))
+    for sl in (slice(0, 2), slice(2, 5), slice(5, 7)):
+        A[sl, sl] = rng.standard_normal((sl.stop - sl.start,) * 2) + 0.1
+    A[2:5, 0:2] = rng.standard_normal((3, 2))
+    A[5:7, 2:5] = rng.standard_normal((2, 3))
+    rows, cols = [2, 4], [3, 4]
+    varying, fixed = varying_diagonal_blocks(A, rows, cols)
+    assert varying.tolist() == [2, 3, 4] and fixed.tolist() == [0, 1, 5, 6]
+    E = np.zeros((7, 2))
+    E[rows] = rng.standard_normal((2, 2))
+    F = np.zeros((2, 7))
+    F[:, cols] = rng.standard_normal((2, 2))
+    for _ in range(5):
+        Ap = A + E @ rng.standard_normal((2, 2)) @ F
+        got = np.concatenate([np.linalg.eigvals(Ap[np.ix_(varying, varying)]),
+                              np.linalg.eigvals(A[np.ix_(fixed, fixed)])])
+        ref = np.linalg.eigvals(Ap)
+        assert max(np.min(np.abs(ref - x)) for x in got) < 1e-10
+        assert max(np.min(np.abs(got - x)) for x in ref) < 1e-10
+    # a perturbation that couples the first and last blocks merges all three into one
+    v2, f2 = varying_diagonal_blocks(A, [0], [6])
+    assert v2.tolist() == list(range(7)) and f2.size == 0

@@ -18,22 +18,24 @@ from .balance import balance_states, scale_states
 from .freq import (FrequencyEvaluator, HessenbergResponse, dedupe_frequencies, freqresp,
                    freqresp_arrays, largest_singular_values,
                    frequency_grid, sigma, sigma_max, system_scales_rad)
-from .hamiltonian import (HamiltonianFamily, cayley, hamiltonian, has_imaginary_eig,
+from .hamiltonian import (HamiltonianFamily, cayley, hamiltonian, hamiltonian_blocks,
+                          has_imaginary_eig, imaginary_axis_block_frequencies,
                           imag_axis_tol_default,
                           imaginary_axis_frequencies)
 from .lft import LoopArrays, closed_loop_arrays, lft
 from .partitioned import PartitionedPlant
 from .peaks import crossing_hz, local_peak, peak_gain
-from .structure import structural_block
+from .structure import structural_block, varying_diagonal_blocks
 from .stability import is_stable, spectral_abscissa
 
 __all__ = [
     "as_arrays", "finite_or_none", "skew", "sample_time", "balance_states", "scale_states",
     "FrequencyEvaluator", "HessenbergResponse", "freqresp", "freqresp_arrays", "sigma",
     "sigma_max", "largest_singular_values", "frequency_grid",
-    "dedupe_frequencies", "system_scales_rad", "hamiltonian", "HamiltonianFamily",
+    "dedupe_frequencies", "system_scales_rad", "hamiltonian", "hamiltonian_blocks",
+    "imaginary_axis_block_frequencies", "HamiltonianFamily",
     "imaginary_axis_frequencies",
     "has_imaginary_eig", "cayley", "imag_axis_tol_default", "lft", "closed_loop_arrays",
     "LoopArrays", "PartitionedPlant", "is_stable", "spectral_abscissa", "crossing_hz",
-    "local_peak", "peak_gain", "structural_block",
+    "local_peak", "peak_gain", "structural_block", "varying_diagonal_blocks",
 ]

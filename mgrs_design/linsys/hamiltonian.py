@@ -13,9 +13,10 @@ import numpy as np
 import scipy.linalg as sla
 
 from .arrays import as_arrays
-from .hamiltonian_eig import hamiltonian_eigenvalues
+from .hamiltonian_eig import hamiltonian_block_eigenvalues, hamiltonian_eigenvalues
 
-__all__ = ["hamiltonian", "HamiltonianFamily", "imaginary_axis_frequencies",
+__all__ = ["hamiltonian", "hamiltonian_blocks", "HamiltonianFamily", "imaginary_axis_frequencies",
+           "imaginary_axis_block_frequencies",
            "has_imaginary_eig", "cayley", "imag_axis_tol_default"]
 
 #: Default relative distance, in units of the Hamiltonian's norm times sqrt(machine epsilon),
@@ -44,17 +45,20 @@ def cayley(A, B, C, D):
     return Ac, Bc, Cc, Dc
 
 
+def _popov_matrices(D, gamma):
+    """``R = D^T D - gamma^2 I`` and ``S = D D^T - gamma^2 I``."""
+    g2 = gamma * gamma
+    p, m = D.shape
+    return D.T @ D - g2 * np.eye(m), D @ D.T - g2 * np.eye(p)
+
+
 def hamiltonian(A, B, C, D, gamma):
     """Hamiltonian whose imaginary eigenvalues j w mark sigma_i(G(j w)) = gamma.
 
     Boyd, Balakrishnan and Kabamba (1989), eq. (5), with R = D^T D - g^2 I, S = D D^T - g^2 I.
     Returns ``None`` when gamma <= sigma_max(D) (then R is singular or indefinite).
     """
-    m = B.shape[1]
-    p = C.shape[0]
-    g2 = gamma * gamma
-    R = D.T @ D - g2 * np.eye(m)
-    S = D @ D.T - g2 * np.eye(p)
+    R, S = _popov_matrices(D, gamma)
     try:
         cR = sla.cho_factor(-R)
         cS = sla.cho_factor(-S)
@@ -68,6 +72,31 @@ def hamiltonian(A, B, C, D, gamma):
     H = np.block([[F, -gamma * (B @ RinvBt)],
                   [gamma * (C.T @ SinvC), -F.T]])
     return H
+
+
+def hamiltonian_blocks(A, B, C, D, gamma):
+    """The blocks ``(F, G, Q)`` of :func:`hamiltonian`, ``H = [[F, G], [Q, -F^T]]``.
+
+    ``F = A - B R^-1 D^T C``, ``G = -gamma B R^-1 B^T``, ``Q = gamma C^T S^-1 C`` (``R = D^T D
+    - g^2 I``, ``S = D D^T - g^2 I``, both negative definite above ``sigma_max(D)``; checked
+    by a Cholesky factorization of ``-R`` and ``-S``). ``None`` when ``gamma <=
+    sigma_max(D)``. The same matrix as :func:`hamiltonian` to rounding (one LU solve instead
+    of Cholesky solves; a third of its cost on the 77-state drag-free loop, where the
+    Monte Carlo engine forms one per sample and the 154 x 154 matrix is never assembled;
+    the certification of designs keeps :func:`hamiltonian`, so its artifacts do not change).
+    """
+    R, S = _popov_matrices(D, gamma)
+    try:
+        np.linalg.cholesky(-R)
+        np.linalg.cholesky(-S)
+    except np.linalg.LinAlgError:
+        return None
+    X = np.linalg.solve(R, np.hstack([D.T @ C, B.T]))      # R^-1 [D^T C, B^T]
+    n = A.shape[0]
+    F = A - B @ X[:, :n]
+    G = -gamma * (B @ X[:, n:])
+    Q = gamma * (C.T @ np.linalg.solve(S, C))
+    return F, G, Q
 
 
 class HamiltonianFamily:
@@ -103,6 +132,14 @@ class HamiltonianFamily:
     def at(self, A, gamma):
         """The Hamiltonian of ``(A, B, C, D)`` at ``gamma`` (``None`` when ``gamma <=
         sigma_max(D)``, as :func:`hamiltonian`)."""
+        blocks = self.blocks(A, gamma)
+        if blocks is None:
+            return None
+        F, G, Q = blocks
+        return np.block([[F, G], [Q, -F.T]])
+
+    def blocks(self, A, gamma):
+        """``(F, G, Q)`` of :meth:`at`, as :func:`hamiltonian_blocks` (``None`` likewise)."""
         g2 = float(gamma) ** 2
         if not g2 > self._dmax ** 2:
             return None
@@ -112,7 +149,7 @@ class HamiltonianFamily:
         F = np.asarray(A, dtype=float) - BVd @ self._SUtC
         G = -gamma * (BVd @ self._BV.T)
         Q = gamma * ((self._UtC.T * dp[None, :]) @ self._UtC)
-        return np.block([[F, G], [Q, -F.T]])
+        return F, G, Q
 
 
 def imaginary_axis_frequencies(H, tol: float = imag_axis_tol_default, *,
@@ -126,7 +163,20 @@ def imaginary_axis_frequencies(H, tol: float = imag_axis_tol_default, *,
         lam = hamiltonian_eigenvalues(H)[0]
     else:
         lam = np.linalg.eigvals(H)
-    scale = np.linalg.norm(H, 1)
+    return _on_axis(lam, np.linalg.norm(H, 1), tol)
+
+
+def imaginary_axis_block_frequencies(F, G, Q, tol: float = imag_axis_tol_default):
+    """:func:`imaginary_axis_frequencies` (``structured=True``) of ``[[F, G], [Q, -F^T]]``
+    given by its blocks (:func:`hamiltonian_blocks`); ``||H||_1`` from the blocks."""
+    lam = hamiltonian_block_eigenvalues(F, G, Q)[0]
+    aF = np.abs(F)
+    norm1 = max(float(np.max(aF.sum(axis=0) + np.abs(Q).sum(axis=0), initial=0.0)),
+                float(np.max(np.abs(G).sum(axis=0) + aF.sum(axis=1), initial=0.0)))
+    return _on_axis(lam, norm1, tol)
+
+
+def _on_axis(lam, scale, tol):
     thr = tol * np.sqrt(_EPS) * scale
     sel = np.abs(lam.real) <= thr
     return np.unique(np.abs(lam[sel].imag))

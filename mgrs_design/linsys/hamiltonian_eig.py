@@ -24,7 +24,8 @@ import os
 
 import numpy as np
 
-__all__ = ["hamiltonian_eigenvalues", "structured_solver_available"]
+__all__ = ["hamiltonian_eigenvalues", "hamiltonian_block_eigenvalues",
+           "structured_solver_available"]
 
 
 @functools.lru_cache(maxsize=1)
@@ -87,13 +88,23 @@ def hamiltonian_eigenvalues(H, *, structured: bool = True) -> tuple[np.ndarray, 
         raise ValueError(f"hamiltonian_eigenvalues: expected a square matrix of even order, "
                          f"found shape {H.shape}")
     n = H.shape[0] // 2
+    return hamiltonian_block_eigenvalues(H[:n, :n], H[:n, n:], H[n:, :n], structured=structured)
+
+
+def hamiltonian_block_eigenvalues(A, G, Q, *,
+                                  structured: bool = True) -> tuple[np.ndarray, str]:
+    """:func:`hamiltonian_eigenvalues` of ``[[A, G], [Q, -A^T]]`` given by its blocks (the
+    Monte Carlo engines form them directly and never assemble the ``2 n x 2 n`` matrix)."""
+    n = A.shape[0]
     fn = _mb03xd() if structured else None
     if fn is None or n == 0:
-        return np.linalg.eigvals(H) if n else np.zeros(0, dtype=complex), "dgeev"
-    a = np.array(H[:n, :n], order="F")
+        if not n:
+            return np.zeros(0, dtype=complex), "dgeev"
+        return np.linalg.eigvals(np.block([[A, G], [Q, -A.T]])), "dgeev"
+    a = np.array(A, dtype=float, order="F")
     qg = np.zeros((n, n + 1), order="F")
-    qg[:, :n] = np.tril(H[n:, :n])           # lower triangle of Q in columns 1..n
-    qg[:, 1:] += np.triu(H[:n, n:])          # upper triangle of G in columns 2..n+1
+    qg[:, :n] = np.tril(Q)                   # lower triangle of Q in columns 1..n
+    qg[:, 1:] += np.triu(G)                  # upper triangle of G in columns 2..n+1
     t = np.zeros((n, n), order="F")
     dummy = np.zeros(1)
     wr, wi, scale = np.zeros(n), np.zeros(n), np.zeros(n)

@@ -20,7 +20,8 @@ from .box import Samples
 from .family import ClosedLoopFamily
 from .montecarlo import SampleResults, evaluate
 
-__all__ = ["run_chunks", "map_chunks", "chunk_bounds", "single_thread_blas", "EXECUTORS", "CHUNK_SIZE"]
+__all__ = ["run_chunks", "map_chunks", "chunk_bounds", "single_thread_blas", "start_method",
+           "EXECUTORS", "CHUNK_SIZE"]
 
 EXECUTORS = ("local", "dask")
 
@@ -60,9 +61,10 @@ def _ignore_sigint(parent: int | None = None) -> None:
 
 
 #: The payload every task of this worker's pool shares (the family, or ``map_chunks``'s
-#: ``shared``), unpickled once when the worker starts (:func:`_init_worker`) instead of with
-#: every chunk: the drag-free family's grid responses are 3.5 MB and ``mc``'s samples 1.6 MB,
-#: which per chunk cost more serialization than the chunk's own work. Set only in workers.
+#: ``shared``), handed over once when the worker starts (:func:`_init_worker`: inherited by a
+#: forked worker, unpickled by a spawned one) instead of with every chunk: the drag-free
+#: family's grid responses are 3.5 MB and ``mc``'s samples 1.6 MB, which per chunk cost more
+#: serialization than the chunk's own work. Set only in workers.
 _SHARED: dict = {}
 
 
@@ -70,6 +72,38 @@ def _init_worker(parent: int | None, shared) -> None:
     """Pool initializer: :func:`_ignore_sigint`, then keep ``shared`` for the tasks."""
     _ignore_sigint(parent)
     _SHARED["payload"] = shared
+
+
+def start_method() -> str:
+    """The :mod:`multiprocessing` start method of the local worker pools: ``"fork"`` on Linux,
+    ``"spawn"`` elsewhere.
+
+    A spawned worker re-imports the package (python-control, SciPy, numba: about 2 s of CPU
+    here) and receives the shared payload (about 3 MB) through the pipe its parent writes
+    while it starts, so the pool starts its workers one after the other: 4 s of a
+    10,000-sample drag-free run of 35 s on the 2-core machine (measured), during which one
+    core idles. A forked worker starts from the parent's memory (modules imported, payload in
+    place, nothing pickled) in milliseconds. The pools fork before their management thread
+    exists (``ProcessPoolExecutor`` starts every worker of a fork context up front), the
+    workers run pure NumPy/SciPy/numba code with single-threaded BLAS, and a fork context's
+    semaphores are unlinked at once instead of being left to the resource tracker. On macOS
+    (system frameworks not fork-safe) and Windows the pools spawn.
+    """
+    import multiprocessing as mp
+
+    if sys.platform.startswith("linux") and "fork" in mp.get_all_start_methods():
+        return "fork"
+    return "spawn"
+
+
+def _process_pool(jobs: int, shared):
+    """A ``ProcessPoolExecutor`` of ``jobs`` workers (:func:`start_method`), each keeping
+    ``shared`` (:func:`_init_worker`) and ending itself when this process is gone."""
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    return cf.ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context(start_method()),
+                                  initializer=_init_worker, initargs=(os.getpid(), shared))
 
 
 def _exit_with_parent(parent: int, period_s: float = 1.0) -> None:
@@ -87,8 +121,9 @@ def _exit_with_parent(parent: int, period_s: float = 1.0) -> None:
 def _sigint_blocked():
     """Block SIGINT in the calling thread while the pool's workers are spawned (by ``submit``).
 
-    A spawned worker inherits the signal mask, so it starts with SIGINT blocked: a Ctrl-C to
-    the process group cannot hit a worker still importing, before its initializer ignores it
+    A new worker (forked or spawned) inherits the signal mask, so it starts with SIGINT
+    blocked: a Ctrl-C to the process group cannot hit a worker still starting, before its
+    initializer ignores it
     (that printed a KeyboardInterrupt traceback from the worker). The parent receives a Ctrl-C
     of that moment as soon as the mask is restored. Main thread only; elsewhere a no-op.
     """
@@ -187,11 +222,8 @@ def run_chunks(family: ClosedLoopFamily, samples: Samples, *, executor: str = "l
                 done(k, _evaluate_chunk(family, samples[a:b], options))
         elif executor == "local":
             import concurrent.futures as cf
-            import multiprocessing as mp
 
-            pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"),
-                                          initializer=_init_worker,
-                                          initargs=(os.getpid(), (family, samples, options)))
+            pool = _process_pool(jobs, (family, samples, options))
             try:
                 with _sigint_blocked():
                     futs = {pool.submit(_evaluate_shared_chunk, a, b): k
@@ -264,11 +296,8 @@ def map_chunks(fn, shared, count: int, *, executor: str = "local", jobs: int = 1
         return [_map_chunk(fn, shared, a, b) for (a, b) in bounds]
     if executor == "local":
         import concurrent.futures as cf
-        import multiprocessing as mp
 
-        pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"),
-                                      initializer=_init_worker,
-                                      initargs=(os.getpid(), shared))
+        pool = _process_pool(jobs, shared)
         try:
             with _sigint_blocked():
                 futs = [pool.submit(_map_shared_chunk, fn, a, b) for (a, b) in bounds]

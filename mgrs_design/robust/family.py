@@ -14,7 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..linsys import PartitionedPlant, balance_states, freqresp_arrays, lft, scale_states, skew
+from ..linsys import (PartitionedPlant, balance_states, freqresp_arrays, lft, scale_states, skew,
+                      varying_diagonal_blocks)
 
 __all__ = ["ClosedLoopFamily", "closed_loop", "closed_loop_family", "plant_perturbation",
            "family_from_design", "PLANT_STATES"]
@@ -50,21 +51,6 @@ def closed_loop(P, partition, K):
     else:
         nu, ny = (int(v) for v in tuple(partition)[2:4])
     return lft(tuple(P), K, n_control=nu, n_measurement=ny)
-
-
-def _varying_states(A, rows, cols):
-    """States whose diagonal block (strongly connected component of the state graph) holds a
-    perturbed entry; the other blocks keep their eigenvalues for every sample."""
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    pattern = A != 0
-    pattern[np.ix_(rows, cols)] = True
-    _, label = connected_components(csr_matrix(pattern), directed=True, connection="strong")
-    hit = {int(label[i]) for i in rows for j in cols if label[i] == label[j]}
-    varying = np.flatnonzero(np.isin(label, sorted(hit)))
-    fixed = np.setdiff1d(np.arange(A.shape[0]), varying)
-    return varying, fixed
 
 
 @dataclass(frozen=True)
@@ -179,7 +165,7 @@ def closed_loop_family(P, partition, K, plant_states, *, m_inv: float, omega0, o
     A0, B, C = scale_states(s, Acl, Bcl, Ccl)
     D = np.asarray(Dcl, dtype=float)
     gain = gain * s[idx][None, :] / s[v_idx][:, None]
-    varying, fixed = _varying_states(A0, v_idx, idx)
+    varying, fixed = varying_diagonal_blocks(A0, v_idx, idx)
     fixed_poles = np.linalg.eigvals(A0[np.ix_(fixed, fixed)]) if fixed.size else np.zeros(0)
 
     E = np.zeros((A0.shape[0], 3))

@@ -119,7 +119,7 @@ def _one(mc: LoopMc, eng, delta) -> tuple:
     model = mc.model
     cl = eng.closed
     A, B, C, D = cl.at(delta)
-    absc = float(np.max(np.linalg.eigvals(A).real))
+    absc = eng.spectral_abscissa(A)
     if not absc < 0:
         return (False, absc, math.inf, math.inf, math.nan, 0.0, 0.0, math.nan, False)
     resp = HessenbergResponse(A, B, C, D)
@@ -189,7 +189,7 @@ def worst_case_search(mc: LoopMc, metrics: np.ndarray, *, starts: int = 3,
         nonlocal count
         count += 1
         A = cl.at(x)[0]
-        if not np.max(np.linalg.eigvals(A).real) < 0:
+        if not eng.spectral_abscissa(A) < 0:
             found["unstable"] = np.array(x, dtype=float)
             return -1e300
         N = lft_response(eng.Naug, cl.n_delta, np.asarray(x, dtype=float)[cl.index])
@@ -206,7 +206,7 @@ def worst_case_search(mc: LoopMc, metrics: np.ndarray, *, starts: int = 3,
         if res.fun < best_f:
             best_x, best_f = np.asarray(res.x, dtype=float), float(res.fun)
     A, B, C, D = cl.at(best_x)
-    stable = bool(np.max(np.linalg.eigvals(A).real) < 0)
+    stable = bool(eng.spectral_abscissa(A) < 0)
     hinf = (certified_hinf(A, B, C, D, eng, rtol=mc.rtol)[0] if stable
             else math.inf)
     theta = cl.coords.physical(best_x)

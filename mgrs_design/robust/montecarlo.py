@@ -37,7 +37,7 @@ import numpy as np
 
 from ..errors import ConvergenceError, InputError
 from ..linsys import (HamiltonianFamily, HessenbergResponse, imag_axis_tol_default,
-                      imaginary_axis_frequencies, largest_singular_values)
+                      imaginary_axis_block_frequencies, largest_singular_values)
 from .box import Samples
 from .family import ClosedLoopFamily, plant_perturbation
 
@@ -239,8 +239,7 @@ def evaluate(family: ClosedLoopFamily, samples: Samples, *, rtol: float = 1e-4, 
             continue
         for test in range(1, max_tests + 1):
             gamma = (1.0 + rtol) * g_lo
-            H = ham.at(Ai, gamma)
-            w = imaginary_axis_frequencies(H, imag_tol, structured=True)
+            w = imaginary_axis_block_frequencies(*ham.blocks(Ai, gamma), imag_tol)
             tests[i] = test
             if w.size == 0:
                 break

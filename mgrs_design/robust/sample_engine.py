@@ -32,8 +32,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..linsys import balance_states, freqresp_arrays
-from ..linsys.hamiltonian import hamiltonian, imaginary_axis_frequencies
+from ..linsys import balance_states, freqresp_arrays, varying_diagonal_blocks
+from ..linsys.hamiltonian import hamiltonian_blocks, imaginary_axis_block_frequencies
 
 __all__ = ["Engine", "build_engine", "lft_response", "certify_level",
            "refine_peak", "disk_margin_from_loop"]
@@ -57,6 +57,11 @@ class Engine:
         Positive grid of the disk and delay margins (rad/s).
     Kjw : ndarray, shape (Fm, controls, measurements)
         The controller response on ``w_margin``.
+    varying : ndarray of int
+        The states of the diagonal blocks of ``A(delta)`` that ``Delta`` reaches
+        (:func:`mgrs_design.linsys.varying_diagonal_blocks`; 62 of the 77 drag-free states).
+    fixed_poles : ndarray of complex
+        The eigenvalues of the other diagonal blocks, the same for every sample.
     """
 
     closed: object
@@ -64,6 +69,17 @@ class Engine:
     Naug: np.ndarray
     w_margin: np.ndarray
     Kjw: np.ndarray
+    varying: np.ndarray
+    fixed_poles: np.ndarray
+
+    def spectral_abscissa(self, A) -> float:
+        """The largest real part of the eigenvalues of the sample's ``A(delta)``: those of its
+        varying diagonal blocks (one ``eigvals`` of ``A[varying, varying]``) and the fixed
+        ones (about half the cost of ``eigvals(A)`` on the drag-free loop)."""
+        v = self.varying
+        lam = np.linalg.eigvals(A[np.ix_(v, v)]) if v.size else np.zeros(0)
+        return float(max(np.max(lam.real, initial=-np.inf),
+                         np.max(self.fixed_poles.real, initial=-np.inf)))
 
 
 def build_engine(closed, K, omega) -> Engine:
@@ -85,7 +101,13 @@ def build_engine(closed, K, omega) -> Engine:
     Naug = freqresp_arrays(cl.A, cl.B, cl.C, cl.D, 1j * w)
     wm = w[w > 0]
     Kjw = freqresp_arrays(*K, 1j * wm)
-    return Engine(cl, w, Naug, wm, Kjw)
+    r = cl.n_delta
+    rows = np.flatnonzero(np.any(cl.B[:, :r] != 0, axis=1))
+    cols = np.flatnonzero(np.any(cl.C[:r] != 0, axis=0))
+    varying, fixed = varying_diagonal_blocks(cl.A, rows, cols)
+    fixed_poles = (np.linalg.eigvals(cl.A[np.ix_(fixed, fixed)]) if fixed.size
+                   else np.zeros(0, dtype=complex))
+    return Engine(cl, w, Naug, wm, Kjw, varying, fixed_poles)
 
 
 def lft_response(Naug: np.ndarray, r: int, d: np.ndarray) -> np.ndarray:
@@ -174,10 +196,10 @@ def certify_level(A, B, C, D, lower: float, peak: float, sig, *, rtol: float,
     kw = {} if tol is None else {"tol": tol}
     for t in range(1, max_tests + 1):
         gamma = (1.0 + rtol) * lower
-        H = hamiltonian(A, B, C, D, gamma)
+        H = hamiltonian_blocks(A, B, C, D, gamma)
         if H is None:
             return None
-        f = imaginary_axis_frequencies(H, structured=True, **kw)
+        f = imaginary_axis_block_frequencies(*H, **kw)
         if f.size == 0:
             return gamma, lower, peak, t
         f = np.unique(f)
