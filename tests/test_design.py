@@ -45,9 +45,9 @@ def _freqresp(sys, f):
     similarity; unbalanced SI matrices lose digits at the micro-hertz end of the grid), by
     a dense LU solve per frequency (numpy). Not SLICOT TB05AD (``frequency_response``): it
     reduces to Hessenberg form first, whose normwise backward error on this graded matrix
-    over-estimates the reduced roll/yaw loop's sigma_max at 6.8e-8 Hz by 3e-6 relative (0.7301900
-    against 0.7301878, the DC value C A^-1 B + D and AB13DD's norm), more than the 1e-6 this
-    test allows."""
+    over-estimated the reduced roll/yaw loop's sigma_max at 6.8e-8 Hz by 3e-6 relative (0.7301900
+    against 0.7301878, the DC value C A^-1 B + D and AB13DD's norm, on the set of 16 Dec 2026),
+    more than the 1e-6 this test allows."""
     sys = scaled_realization(sys)
     A, B, C, D = (np.asarray(getattr(sys, k), dtype=float) for k in "ABCD")
     return freqresp_arrays(A, B, C, D, 2j * np.pi * np.asarray(f), transform="none")
