@@ -12,8 +12,11 @@ export OPENBLAS_NUM_THREADS ?= 1
 # The same BLAS kernels on every x86-64 machine with AVX2: OpenBLAS picks its kernels by CPU
 # (AVX-512 ones on a Skylake-X, others on a Zen), and the last digits of a design, so its bytes,
 # follow them (measured: gamma of roll/yaw 9.7e-6 apart between two machines). With one kernel
-# set `make designs` and `check --rebuild` give the same bytes everywhere.
+# set `make designs` and `check --rebuild` give the same bytes everywhere (x86-64 only; other
+# machines keep OpenBLAS's own choice).
+ifeq ($(shell uname -m),x86_64)
 export OPENBLAS_CORETYPE ?= Haswell
+endif
 
 .PHONY: venv designs test test-all bench check docs sim-figures lint clean sync-template
 
