@@ -162,13 +162,12 @@ def _discretization_failures(design, rtol: float) -> list[str]:
     scale = max(float(np.max(np.abs(want[k]), initial=0.0)) for k in "ABCD")
     got_all = [np.asarray(getattr(Kd, k), dtype=float) for k in "ABCD"]
     ref_all = [np.asarray(want[k], dtype=float) for k in "ABCD"]
-    if all(g.shape == r.shape for g, r in zip(got_all, ref_all)):
-        got_all, ref_all = _sign_canonical(*got_all), _sign_canonical(*ref_all)
     for k, got, ref in zip("ABCD", got_all, ref_all):
         if got.shape != ref.shape:
             return [f"{design.path}: controller.discrete.{k}: expected shape {ref.shape} of the "
                     f"Tustin + {design.delay_samples}-sample-delay discretization of "
                     f"controller.continuous, found {got.shape}"]
+    for k, got, ref in zip("ABCD", _sign_canonical(*got_all), _sign_canonical(*ref_all)):
         if got.size:
             err = float(np.max(np.abs(got - ref)))
             if err > rtol * scale:

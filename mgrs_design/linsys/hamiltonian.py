@@ -13,7 +13,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .arrays import as_arrays
-from .hamiltonian_eig import hamiltonian_block_eigenvalues, hamiltonian_eigenvalues
+from .hamiltonian_eig import hamiltonian_block_eigenvalues
 
 __all__ = ["hamiltonian", "hamiltonian_blocks", "HamiltonianFamily", "imaginary_axis_frequencies",
            "imaginary_axis_block_frequencies",
@@ -45,20 +45,34 @@ def cayley(A, B, C, D):
     return Ac, Bc, Cc, Dc
 
 
-def _popov_matrices(D, gamma):
-    """``R = D^T D - gamma^2 I`` and ``S = D D^T - gamma^2 I``."""
-    g2 = gamma * gamma
-    p, m = D.shape
-    return D.T @ D - g2 * np.eye(m), D @ D.T - g2 * np.eye(p)
-
-
 def hamiltonian(A, B, C, D, gamma):
     """Hamiltonian whose imaginary eigenvalues j w mark sigma_i(G(j w)) = gamma.
 
     Boyd, Balakrishnan and Kabamba (1989), eq. (5), with R = D^T D - g^2 I, S = D D^T - g^2 I.
-    Returns ``None`` when gamma <= sigma_max(D) (then R is singular or indefinite).
+    Returns ``None`` when gamma <= sigma_max(D) (then R is singular or indefinite). The
+    matrix :func:`hamiltonian_blocks` assembled.
     """
-    R, S = _popov_matrices(D, gamma)
+    blocks = hamiltonian_blocks(A, B, C, D, gamma)
+    if blocks is None:
+        return None
+    F, G, Q = blocks
+    return np.block([[F, G], [Q, -F.T]])
+
+
+def hamiltonian_blocks(A, B, C, D, gamma):
+    """The blocks ``(F, G, Q)`` of :func:`hamiltonian`, ``H = [[F, G], [Q, -F^T]]``.
+
+    ``F = A - B R^-1 D^T C``, ``G = -gamma B R^-1 B^T``, ``Q = gamma C^T S^-1 C`` (``R = D^T D
+    - g^2 I``, ``S = D D^T - g^2 I``, both negative definite above ``sigma_max(D)``: Cholesky
+    factorizations of ``-R`` and ``-S``). ``None`` when ``gamma <= sigma_max(D)``. The Monte
+    Carlo engines pass the blocks to the eigensolver directly and never assemble the
+    ``2 n x 2 n`` matrix.
+    """
+    m = B.shape[1]
+    p = C.shape[0]
+    g2 = gamma * gamma
+    R = D.T @ D - g2 * np.eye(m)
+    S = D @ D.T - g2 * np.eye(p)
     try:
         cR = sla.cho_factor(-R)
         cS = sla.cho_factor(-S)
@@ -69,34 +83,7 @@ def hamiltonian(A, B, C, D, gamma):
     RinvBt = -sla.cho_solve(cR, B.T)
     SinvC = -sla.cho_solve(cS, C)
     F = A - B @ RinvDtC
-    H = np.block([[F, -gamma * (B @ RinvBt)],
-                  [gamma * (C.T @ SinvC), -F.T]])
-    return H
-
-
-def hamiltonian_blocks(A, B, C, D, gamma):
-    """The blocks ``(F, G, Q)`` of :func:`hamiltonian`, ``H = [[F, G], [Q, -F^T]]``.
-
-    ``F = A - B R^-1 D^T C``, ``G = -gamma B R^-1 B^T``, ``Q = gamma C^T S^-1 C`` (``R = D^T D
-    - g^2 I``, ``S = D D^T - g^2 I``, both negative definite above ``sigma_max(D)``; checked
-    by a Cholesky factorization of ``-R`` and ``-S``). ``None`` when ``gamma <=
-    sigma_max(D)``. The same matrix as :func:`hamiltonian` to rounding (one LU solve instead
-    of Cholesky solves; a third of its cost on the 77-state drag-free loop, where the
-    Monte Carlo engine forms one per sample and the 154 x 154 matrix is never assembled;
-    the certification of designs keeps :func:`hamiltonian`, so its artifacts do not change).
-    """
-    R, S = _popov_matrices(D, gamma)
-    try:
-        np.linalg.cholesky(-R)
-        np.linalg.cholesky(-S)
-    except np.linalg.LinAlgError:
-        return None
-    X = np.linalg.solve(R, np.hstack([D.T @ C, B.T]))      # R^-1 [D^T C, B^T]
-    n = A.shape[0]
-    F = A - B @ X[:, :n]
-    G = -gamma * (B @ X[:, n:])
-    Q = gamma * (C.T @ np.linalg.solve(S, C))
-    return F, G, Q
+    return F, -gamma * (B @ RinvBt), gamma * (C.T @ SinvC)
 
 
 class HamiltonianFamily:
@@ -159,11 +146,11 @@ def imaginary_axis_frequencies(H, tol: float = imag_axis_tol_default, *,
     ``structured=True`` computes the eigenvalues with SLICOT MB03XD (structure preserving,
     about 0.75 of the time of ``dgeev`` here; :func:`.hamiltonian_eig.hamiltonian_eigenvalues`),
     the default with LAPACK ``dgeev``. Either way the tolerance is the same."""
+    H = np.asarray(H, dtype=float)
     if structured:
-        lam = hamiltonian_eigenvalues(H)[0]
-    else:
-        lam = np.linalg.eigvals(H)
-    return _on_axis(lam, np.linalg.norm(H, 1), tol)
+        n = H.shape[0] // 2
+        return imaginary_axis_block_frequencies(H[:n, :n], H[:n, n:], H[n:, :n], tol)
+    return _on_axis(np.linalg.eigvals(H), np.linalg.norm(H, 1), tol)
 
 
 def imaginary_axis_block_frequencies(F, G, Q, tol: float = imag_axis_tol_default):
