@@ -9,22 +9,28 @@ STAMP  := $(VENV)/.installed-stamp
 PYTEST_ARGS ?=
 # Small dense matrices on a shared 2-core machine: threaded BLAS only adds noise and overhead.
 export OPENBLAS_NUM_THREADS ?= 1
-# The same BLAS kernels on every x86-64 machine with AVX2: OpenBLAS picks its kernels by CPU
-# (AVX-512 ones on a Skylake-X, others on a Zen), and the last digits of a design, so its bytes,
-# follow them (measured: gamma of roll/yaw 9.7e-6 apart between two machines). With one kernel
-# set `make designs` and `check --rebuild` give the same bytes everywhere (x86-64 only; other
-# machines keep OpenBLAS's own choice).
-ifeq ($(shell uname -m),x86_64)
-export OPENBLAS_CORETYPE ?= Haswell
-endif
+# No BLAS kernel pin: OpenBLAS picks its kernels by CPU and the last digits of a design follow
+# them; `check --rebuild` and `design` compare designs by equivalence (mgrs_design/equivalence.py),
+# not by bytes, so every CPU passes. `make test-kernels` runs the suite under other kernel sets.
 
-.PHONY: venv designs test test-all bench check docs sim-figures lint clean sync-template
+.PHONY: venv designs test test-all test-kernels bench check docs sim-figures lint clean sync-template lock
 
-$(STAMP): pyproject.toml
+# Every dependency at the version and hash of requirements.lock (the versions the committed
+# designs were made with), then the package itself without resolving anything again. Upgrading
+# is `make lock` and a commit that shows `check --rebuild` still passes.
+$(STAMP): pyproject.toml requirements.lock
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet --require-hashes --only-binary :all: -r requirements.lock
+	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
 	@touch $(STAMP)
+
+# Re-resolve requirements.lock from pyproject.toml (the newest versions its ranges allow, every
+# file's sha256), with pip-tools in a throw-away environment: a deliberate upgrade.
+lock:
+	rm -rf build/lock-env && $(PYTHON) -m venv build/lock-env
+	build/lock-env/bin/python -m pip install --quiet pip-tools==7.7.0
+	build/lock-env/bin/pip-compile --quiet --upgrade --extra dev --generate-hashes --allow-unsafe \
+	  --strip-extras --no-emit-find-links -o requirements.lock pyproject.toml
 
 venv: $(STAMP)
 
@@ -43,6 +49,18 @@ test-all: venv
 	$(BIN)/lint-imports
 	$(BIN)/python -m pytest -q $(PYTEST_ARGS)
 	$(BIN)/mgrs-design check --rebuild
+
+# The whole suite again under other CPUs' floating-point kernels on this machine (each set
+# the CPU supports): OpenBLAS's kernel sets, then NumPy without its optional SIMD paths. The
+# designs must stay equivalent and every test pass (tests/test_other_cpu_kernels.py runs the
+# design/check part of this inside `make test`).
+KERNEL_SETS ?= SkylakeX Haswell Sandybridge Prescott
+test-kernels: venv
+	@set -e; for k in $(KERNEL_SETS); do echo "== OPENBLAS_CORETYPE=$$k"; \
+	  OPENBLAS_CORETYPE=$$k $(MAKE) --no-print-directory test; done
+	@echo "== NPY_DISABLE_CPU_FEATURES (NumPy's optional SIMD paths off)"
+	NPY_DISABLE_CPU_FEATURES="$$($(BIN)/python -c 'from numpy._core._multiarray_umath import __cpu_dispatch__ as d; print(" ".join(d))')" \
+	  $(MAKE) --no-print-directory test
 
 bench: venv
 	@set -e; for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b; done

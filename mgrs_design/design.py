@@ -23,6 +23,7 @@ For each loop (``drag_free``, ``pitch``, ``roll_yaw``):
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from dataclasses import dataclass, field
@@ -31,7 +32,7 @@ from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
-from .errors import CertificationError
+from .errors import ArtifactError, CertificationError
 from .linsys import as_arrays, balance_states, finite_or_none, scale_states
 from .interconnect import (LOOPS, diagonal_weight, effective_plant, generalized_plant,
                            loop_blocks, partition, partitioned_plant, rate_generalized_plant,
@@ -43,7 +44,7 @@ __all__ = [
     "DesignInputs", "DesignResult", "load_inputs", "synthesize", "artifact_document",
     "design_loops", "weight_file", "MISSION_FILE", "THRUSTER_FILE",
     "DESIGNS_DIR", "band_inverse_weight_max", "scaled_realization", "design_set_files",
-    "write_design_set",
+    "write_design_set", "DesignWrite",
 ]
 
 MISSION_FILE = Path("weights") / "mission.toml"
@@ -430,8 +431,8 @@ def design_loops(loops: Iterable[str], root: str | Path = ".", *, write: bool = 
             made.append((result, doc))
     if not write:
         return [(result, doc, None) for result, doc in made]
-    return [(result, doc, paths)
-            for (result, doc), paths in zip(made, _write_all([doc for _, doc in made], root))]
+    writes = write_design_set([doc for _, doc in made], root)
+    return [(result, doc, (w.json_path, w.header_path)) for (result, doc), w in zip(made, writes)]
 
 
 def design_set_files(docs: Sequence[dict]) -> dict[str, str]:
@@ -443,23 +444,101 @@ def design_set_files(docs: Sequence[dict]) -> dict[str, str]:
     return files
 
 
-def _write_all(docs: Sequence[dict], root: Path) -> list[tuple[Path, Path]]:
-    """Commit the JSON and header of every document as one output set
-    (:func:`mgrs_design.artifact.outputset.commit_set`): the other declared loops' current
-    files are carried over, and a failure, Ctrl-C or kill at any moment leaves either the
-    entire previous ``designs/`` or the entire new one."""
+@dataclass(frozen=True)
+class DesignWrite:
+    """What :func:`write_design_set` did with one loop's files.
+
+    Attributes
+    ----------
+    loop : str
+    json_path, header_path : Path
+    written : bool
+        False when the committed files were kept byte for byte: made from the same inputs and
+        equivalent to the recomputed design (:func:`mgrs_design.equivalence.design_equivalence`).
+    reason : str
+        Why they were kept or written (``inputs changed: ...``, ``the design differs: ...``,
+        ``new``, ``equivalent ...``).
+    """
+
+    loop: str
+    json_path: Path
+    header_path: Path
+    written: bool
+    reason: str
+
+
+def _kept(doc: dict, texts: tuple[str, str], ddir: Path) -> tuple[tuple[bytes, bytes] | None, str]:
+    """The committed bytes of ``doc``'s loop when they may stay as they are, and why."""
+    from .artifact import Design, header_text
+    from .equivalence import design_equivalence
+
+    jpath = ddir / f"{doc['loop']}.json"
+    try:
+        old_json, old_h = jpath.read_bytes(), jpath.with_suffix(".h").read_bytes()
+        stored = json.loads(old_json)
+    except (OSError, ValueError):
+        return None, "new" if not jpath.exists() else "the committed file is unreadable"
+    fresh = json.loads(texts[0])
+    if not isinstance(stored, dict) or stored.get("provenance") != fresh["provenance"]:
+        was = stored.get("provenance", {}) if isinstance(stored, dict) else {}
+        old = was.get("input_files", {}) if isinstance(was, dict) else {}
+        changed = sorted(k for k, v in fresh["provenance"]["input_files"].items()
+                         if (old.get(k) if isinstance(old, dict) else None) != v)
+        return None, "inputs changed: " + (", ".join(changed) or "provenance")
+    try:
+        same_header = header_text(Design.from_document(stored, jpath)).encode("utf-8") == old_h
+        eq = design_equivalence(stored, fresh)
+    except (ArtifactError, ValueError, KeyError, TypeError, np.linalg.LinAlgError) as exc:
+        # a committed file our reader refuses is rewritten, not trusted
+        return None, f"the committed file does not read as a design ({type(exc).__name__})"
+    if not same_header:
+        return None, "the committed header is not the one its JSON generates"
+    if not eq.equivalent:
+        return None, "the design differs: " + "; ".join(map(str, eq.differences[:2]))
+    return (old_json, old_h), eq.summary().split(": ", 1)[1]
+
+
+def write_design_set(docs: Sequence[dict], root: str | Path = ".") -> list[DesignWrite]:
+    """Commit the JSON and header of every document as one output set, keeping equivalent ones.
+
+    A loop whose committed files were made from the same inputs (``provenance``) and are
+    equivalent to the recomputed design (:func:`mgrs_design.equivalence.design_equivalence`:
+    the same systems and figures to their documented tolerances, as another CPU's BLAS makes
+    them) keeps its files byte for byte; when every loop is kept nothing is written at all.
+    Otherwise the set is committed with :func:`mgrs_design.artifact.outputset.commit_set`: the
+    other declared loops' current files are carried over, and a failure, Ctrl-C or kill at any
+    moment leaves either the entire previous ``designs/`` or the entire new one.
+
+    Returns
+    -------
+    list of DesignWrite
+        One per document, saying whether its files were written and why.
+    """
     from .artifact.designset import set_members
     from .artifact import LOOPS as DECLARED
-    from .artifact.outputset import commit_set
+    from .artifact.outputset import MANIFEST_NAME, commit_set, load_manifest
 
+    ddir = Path(root) / DESIGNS_DIR
     files = design_set_files(docs)
-    commit_set(root / DESIGNS_DIR, files,
-               carry=[m for m in set_members(DECLARED) if m not in files],
+    out, changed = [], False
+    for doc in docs:
+        loop = doc["loop"]
+        jname, hname = f"{loop}.json", f"{loop}.h"
+        kept, reason = _kept(doc, (files[jname], files[hname]), ddir)
+        if kept is not None:
+            files[jname], files[hname] = kept
+        changed |= kept is None
+        out.append(DesignWrite(loop, ddir / jname, ddir / hname, kept is None, reason))
+    if not changed:
+        try:
+            listed = load_manifest(ddir)["files"]
+        except ArtifactError:
+            listed = None
+        if listed is not None and all(
+                listed.get(n) == hashlib.sha256(b).hexdigest() for n, b in files.items()):
+            return out
+        out = [DesignWrite(w.loop, w.json_path, w.header_path, True,
+                           f"{w.reason}; {MANIFEST_NAME} rewritten") for w in out]
+    commit_set(ddir, files, carry=[m for m in set_members(DECLARED) if m not in files],
                keep_other_files=True)
-    return [(root / DESIGNS_DIR / f"{d['loop']}.json", root / DESIGNS_DIR / f"{d['loop']}.h")
-            for d in docs]
-
-
-def write_design_set(docs: Sequence[dict], root: str | Path = ".") -> list[tuple[Path, Path]]:
-    """Write validated documents to ``root/designs`` as one output set (see :func:`_write_all`)."""
-    return _write_all(docs, Path(root))
+    return out

@@ -397,7 +397,7 @@ class TunedDesign:
         """
         from .artifact.io import atomic_write_texts
         from .config import load_toml
-        from .design import _write_all
+        from .design import write_design_set
 
         proj, loop = self.project, self.loop
         path = proj.project.weight_file(loop)
@@ -412,7 +412,8 @@ class TunedDesign:
                 raise InputError(str(path), "<file>", "the edited weights after saving",
                                  "<a file that reads differently>")
             doc = self.document()                        # provenance: the saved file's hash
-            [(jpath, hpath)] = _write_all([doc], proj.root)
+            [written] = write_design_set([doc], proj.root)
+            jpath, hpath = written.json_path, written.header_path
         except BaseException:
             atomic_write_texts([(path, before)])         # all or nothing: the old weights back
             raise

@@ -2,18 +2,9 @@
 
 from __future__ import annotations
 
-import os
-import platform
+import pytest
 
-# The committed designs are made with one OpenBLAS kernel set (the Makefile's
-# OPENBLAS_CORETYPE): a plain `pytest` compares against them with the same kernels. Set before
-# anything loads NumPy (OpenBLAS reads it once, when it is loaded); x86-64 only.
-if platform.machine().lower() in ("x86_64", "amd64"):
-    os.environ.setdefault("OPENBLAS_CORETYPE", "Haswell")
-
-import pytest  # noqa: E402
-
-from helpers import ROOT  # noqa: E402
+from helpers import ROOT
 
 
 @pytest.fixture(autouse=True)

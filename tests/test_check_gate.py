@@ -162,9 +162,8 @@ def test_check_rebuild_catches_a_consistent_tamper(root, capsys):
     assert rc == 0
     rc, _, err = _run(capsys, "check", "--root", root, "--rebuild")
     assert rc == 1
-    assert any(f"{root / 'designs' / 'pitch.json'}: rebuild: expected the bytes re-synthesized"
-               in e for e in err), err
-    assert any(f"{root / 'designs' / MANIFEST_NAME}: rebuild:" in e for e in err), err
+    assert any(f"{root / 'designs' / 'pitch.json'}: rebuild: metrics.peak_s: stored " in e
+               and "recomputed" in e for e in err), err
 
 
 # -- stale designs --------------------------------------------------------------------------------
@@ -307,3 +306,35 @@ def test_design_json_being_a_directory_names_the_file(root, capsys):
     assert rc == 0 and p.is_file()
     rc, _, err = _run(capsys, "check", "--root", root)
     assert rc == 0, err
+
+
+# -- edits just beyond each tolerance, through the command -------------------------------------
+def _largest_entry(matrix):
+    import numpy as np
+    M = np.abs(np.array(matrix, dtype=float))
+    return tuple(int(i) for i in np.unravel_index(int(np.argmax(M)), M.shape))
+
+
+def _edit_controller_entry(doc):
+    C = doc["controller"]["continuous"]["C"]
+    i, j = _largest_entry(C)
+    C[i][j] *= 1.0 + 1e-6
+
+
+def _edit_margin(doc):
+    # MARGIN_RTOL_DEFAULT is 1e-6: ten times that
+    doc["metrics"]["margins"]["continuous"]["loop_at_a_time"][0]["phase_margin_deg"] *= 1 + 1e-5
+
+
+@pytest.mark.parametrize("loop, edit, named", [
+    ("pitch", lambda doc: doc.update(gamma=_bump_7th_digit(doc["gamma"])), "gamma in the file"),
+    ("drag_free", _edit_margin,
+     "metrics.margins.continuous.loop_at_a_time[0].phase_margin_deg: stored"),
+    ("roll_yaw", _edit_controller_entry, "roll_yaw.json: controller.discrete."),
+], ids=["gamma-7th-digit", "margin-beyond-its-tolerance", "controller-entry-1e-6"])
+def test_check_fails_an_edit_beyond_its_tolerance_naming_the_quantity(root, capsys, loop, edit,
+                                                                      named):
+    _edit(root, loop, edit, header=True)
+    rc, _, err = _run(capsys, "check", "--root", root)
+    assert rc == 1
+    assert any(named in e for e in err), err

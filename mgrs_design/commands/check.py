@@ -33,7 +33,10 @@ The certification itself is :mod:`mgrs_design.certify` (:func:`~mgrs_design.cert
 the same gate ``design`` runs before it writes); this module is its command line.
 
 ``--rebuild`` also re-synthesizes every loop in memory from the current input files and
-requires the files (JSON, header, manifest) to be byte-identical to the result.
+requires each committed design to be *equivalent* to the result
+(:func:`mgrs_design.equivalence.design_equivalence`: the same controllers and closed loops as
+systems, every stored figure within the tolerance its conditioning gives), so that a design set
+made on another CPU passes; a failure names the quantity and both values.
 
 The project folder is ``--root`` or else the nearest parent of the current directory holding
 ``weights/mission.toml`` (:func:`mgrs_design.project.find_root`).
@@ -43,7 +46,6 @@ Exit status: 0 all pass, 1 a check failed, 2 a design file is corrupt (unreadabl
 
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 
@@ -89,38 +91,43 @@ def register(subparsers) -> None:
                    help="relative agreement of stored and recomputed margins (default "
                         "mgrs_design.certify.MARGIN_RTOL_DEFAULT, 1e-6)")
     p.add_argument("--rebuild", action="store_true",
-                   help="also re-synthesize every loop in memory and compare bytes with the files")
+                   help="also re-synthesize every loop in memory and require each committed design "
+                        "to be equivalent to it (same systems, every figure within its "
+                        "tolerance; docs/export.md)")
     p.set_defaults(func=run)
 
 
 def _rebuild_failures(root: Path, loops) -> list[str]:
-    from ..artifact.outputset import MANIFEST_NAME, manifest_text
+    """Lines where a committed design is not equivalent to its re-synthesis from the current
+    inputs (:func:`mgrs_design.equivalence.design_equivalence`), naming each quantity and both
+    values; the last digits may follow the CPU's BLAS kernels (another CPU is not a failure)."""
+    import json
+
     from ..design import DESIGNS_DIR, design_loops, design_set_files
+    from ..equivalence import design_equivalence
 
     made = design_loops(loops, root, write=False)
     files = design_set_files([doc for _, doc, _ in made])
-    want = {n: t.encode("utf-8") for n, t in files.items()}
-    want[MANIFEST_NAME] = manifest_text(want).encode("utf-8")
     fails = []
-    for name, text in want.items():
-        path = root / DESIGNS_DIR / name
+    for _, doc, _ in made:
+        path = root / DESIGNS_DIR / f"{doc['loop']}.json"
         try:
-            got = path.read_bytes()
-        except OSError:
-            got = None
-        if got != text:
-            hint = ("" if got is None or os.environ.get("OPENBLAS_CORETYPE") else
-                    " (the last digits depend on the CPU's BLAS kernels: the committed set is "
-                    "made with OPENBLAS_CORETYPE=Haswell, as `make` sets it)")
-            fails.append(f"{path}: rebuild: expected the bytes re-synthesized from the current "
-                         f"inputs, found {'no file' if got is None else 'different bytes'}; "
-                         f"run mgrs-design design all{hint}")
+            stored = json.loads(path.read_bytes())
+        except (OSError, ValueError) as exc:
+            fails.append(f"{path}: rebuild: expected a design equivalent to the one "
+                         f"re-synthesized from the current inputs, found "
+                         f"{'no file' if isinstance(exc, FileNotFoundError) else 'an unreadable file'}; "
+                         "run mgrs-design design all")
+            continue
+        eq = design_equivalence(stored, json.loads(files[path.name]))
+        for diff in eq.differences:
+            fails.append(f"{path}: rebuild: {diff}; run mgrs-design design all")
     return fails
 
 
 def run(args) -> int:
     from ..artifact.io import LOOPS
-    from ..artifact.outputset import MANIFEST_NAME, load_manifest
+    from ..artifact.outputset import load_manifest
     from ..design import DESIGNS_DIR, MISSION_FILE
     from ..certify import (GAMMA_RTOL_DEFAULT, MARGIN_RTOL_DEFAULT, NORM_CROSS_RTOL_DEFAULT,
                            check_design)
@@ -178,6 +185,6 @@ def run(args) -> int:
         if fails:
             status = max(status, 1)
         else:
-            print(f"ok rebuild: {ddir} (every loop's JSON, header and {MANIFEST_NAME}) is "
-                  "byte-identical to a fresh synthesis")
+            print(f"ok rebuild: every design in {ddir} is equivalent to its re-synthesis from "
+                  "the current inputs (mgrs_design.equivalence)")
     return status

@@ -8,7 +8,11 @@ key; exit 2) and leaves the existing designs untouched. A design that fails its 
 (unstable, or the recomputed norm disagrees with the engine) is also not written (exit 1), and
 neither is a set that fails ``check``'s gate (||N||inf >= 1, an unstable discrete loop, ...):
 exit 1, the previous set kept, unless ``--force`` asks for it to be written anyway. The set is
-committed atomically (:func:`mgrs_design.artifact.outputset.commit_set`).
+committed atomically (:func:`mgrs_design.artifact.outputset.commit_set`). A loop whose
+committed files were made from the same inputs and are equivalent to the new design (the same
+systems and figures to their tolerances, as another CPU makes them:
+:mod:`mgrs_design.equivalence`) keeps its files byte for byte; each loop's line says whether it
+was kept or written, and why.
 """
 
 from __future__ import annotations
@@ -160,8 +164,8 @@ def run(args) -> int:
             return 1
     if args.dry_run:
         return 1 if fails else 0
-    paths = write_design_set([doc for _, doc, _ in made], root)
-    if not getattr(args, "json", False):
-        for jpath, hpath in paths:
-            print(f"  wrote {jpath} and {hpath}")
+    writes = write_design_set([doc for _, doc, _ in made], root)
+    for w in writes:        # on stderr with --json: stdout is the one JSON object
+        print(f"  {'wrote' if w.written else 'kept'} {w.json_path} and {w.header_path}: "
+              f"{w.reason}", file=sys.stderr if getattr(args, "json", False) else sys.stdout)
     return 1 if fails else 0

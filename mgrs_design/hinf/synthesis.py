@@ -11,7 +11,10 @@ Method (see ``docs/hinf.md``):
    better), the upper end is found from a finite, unit-independent start by steps of a factor
    100 until the two-Riccati test (:mod:`.riccati`) changes outcome; bisect (geometrically,
    the last steps placed by a safeguarded root model of the feasibility figures) until
-   ``gamma_feasible <= gamma_infeasible * (1 + rtol)``;
+   ``gamma_feasible <= gamma_infeasible * (1 + rtol)``, then move ``gamma_feasible`` to the
+   smallest feasible point of the fixed grid ``(1 + rtol)^k`` (one or two more tests; the
+   bisection's path follows rounding, the grid point does not, so another CPU makes the
+   same controller);
 5. evaluate the central controller at ``gamma_feasible * (1 + backoff)`` (the back-off keeps
    ``I - Y X / gamma^2`` well conditioned), undo the loop shift and the normalization;
 6. certify: close the loop with the *original* plant, check stability and recompute the norm
@@ -22,6 +25,8 @@ Method (see ``docs/hinf.md``):
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -225,6 +230,9 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
             # the bracket, switches the model off: plain bisection from then on
             if (aim == "above") != f.feasible or np.log(hi / lo) > 0.5 * width:
                 model_on = False
+    # the design gamma on a fixed grid: the bisection's path follows the last digits of every
+    # feasibility figure (another CPU's BLAS takes another path), the grid point does not
+    lo, hi, best = _smallest_feasible_grid_point(lo, hi, best, test, rtol)
     # back-off ladder: the requested back-off first, then the 1-2-5 sequence above it (from
     # 1e-4) up to max_backoff, until the controller certifies (each failed rung is logged)
     ladder = [backoff]
@@ -269,6 +277,46 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
             "Dcl": Dcl, "gamma": float(gam), "peak_frequency": float(wpk),
             "bracket": (float(lo_cert), float(hi)), "gamma_design": float(g_design),
             "log": log, "conditioning": cond}
+
+
+def gamma_grid_point(k: int, rtol: float) -> float:
+    """The ``k``-th point ``(1 + rtol)^k`` of the design-gamma grid (scalar libm ``exp`` and
+    ``log1p``: the same bits wherever the same ``k`` and ``rtol`` are given)."""
+    return math.exp(k * math.log1p(rtol))
+
+
+def _smallest_feasible_grid_point(lo, hi, best, test, rtol):
+    """The smallest feasible point of the grid :func:`gamma_grid_point` in a closed bracket.
+
+    The bisection ends with ``lo`` infeasible and ``hi`` feasible, ``hi <= lo (1 + rtol)``,
+    but where it ends depends on rounding: another CPU's kernels change the last digits of
+    the feasibility figures, the root model places its points elsewhere, and the central
+    controller at another ``hi`` is another controller (measured: 7.6e-5 apart on drag-free).
+    Between the grid points around ``lo`` and ``hi`` (at most two apart) this tests the inner
+    ones upwards; the first feasible one, or the outer upper one, is the design gamma. It is
+    the same on every machine unless a grid point lies within rounding of the optimum.
+    Feasibility is monotone in gamma, so the grid point below is infeasible: the bracket
+    stays certified. Costs one or two feasibility tests.
+
+    Returns
+    -------
+    (lo, hi, feasibility at hi)
+    """
+    if not (lo > 0 and np.isfinite(hi)):
+        return lo, hi, best
+    step = math.log1p(rtol)
+    k_lo, k_hi = math.floor(math.log(lo) / step), math.ceil(math.log(hi) / step)
+    while gamma_grid_point(k_lo, rtol) > lo:
+        k_lo -= 1
+    while gamma_grid_point(k_hi, rtol) < hi:
+        k_hi += 1
+    for k in range(k_lo + 1, k_hi + 1):
+        g = gamma_grid_point(k, rtol)
+        f = best if g == hi else test(g)
+        if f.feasible:
+            return max(lo, gamma_grid_point(k - 1, rtol)), g, f
+        lo = max(lo, g)
+    return lo, hi, best      # a non-monotone verdict at the grid: keep the bisection's end
 
 
 def _check_bracket(bracket, g_lb, test):
