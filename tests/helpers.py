@@ -67,3 +67,12 @@ def copy_project(dest: Path) -> Path:
             shutil.copy2(ROOT / "designs" / f"{loop}{ext}", dest / "designs")
     shutil.copy2(ROOT / "designs" / MANIFEST_NAME, dest / "designs")
     return dest
+
+
+def edit_pitch_weight(root: Path) -> None:
+    """Change one value of ``weights/pitch.toml`` (the W_u gain by 1 %): a real input change,
+    so that ``design`` must write the pitch files instead of keeping the committed ones."""
+    w = Path(root) / "weights" / "pitch.toml"
+    text = w.read_text()
+    assert "gain = 1.0e3" in text
+    w.write_text(text.replace("gain = 1.0e3", "gain = 1.01e3", 1))

@@ -153,6 +153,9 @@ def test_brief_output_directory_is_a_file(capsys, root):
 def test_brief_unwritable_designs_dir_is_one_line_and_keeps_files(capsys, root, monkeypatch):
     import os
 
+    from helpers import edit_pitch_weight
+
+    edit_pitch_weight(root)           # an input changed: the pitch files must be written
     before = _digests(root / "designs")
     real = os.mkdir
 
@@ -188,6 +191,9 @@ def test_brief_design_json_and_header_are_written_together(capsys, root, monkeyp
     import errno
     import os
 
+    from helpers import edit_pitch_weight
+
+    edit_pitch_weight(root)           # an input changed: the pitch files must be written
     before = _digests(root / "designs")
     real = os.write
     calls = {"n": 0}

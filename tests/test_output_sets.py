@@ -361,7 +361,10 @@ def test_simulate_interrupted_at_every_stage_is_old_or_new(driver, tmp_path, sig
 def test_design_all_on_a_full_disk_is_one_line_and_keeps_the_set(tmp_path, capsys, monkeypatch):
     from mgrs_design.cli import main
 
+    from helpers import edit_pitch_weight
+
     root = _repo_copy(tmp_path)
+    edit_pitch_weight(root)           # an input changed: the set must be written
     old = _set_state(root / "designs")
     real = os.write
     n = {"calls": 0}
