@@ -9,7 +9,8 @@
   independently, by SLICOT AB13DD (:func:`second_norm`), the stored gamma, staleness, the
   discretization, the discrete loop, the C header, and the stability margins *recomputed from
   the file's matrices* (:func:`mgrs_design.margins.margin_metrics`) against the mission's
-  ``[margins]`` requirements and against the stored ``metrics.margins``.
+  ``[margins]`` requirements and against the stored ``metrics.margins``, and every other
+  stored figure recomputed or held to what it summarizes (:mod:`mgrs_design.certify_figures`).
 
 ``commands/check.py`` is the CLI layer above this module.
 """
@@ -26,11 +27,13 @@ import numpy as np
 from .errors import ArtifactError
 
 from .linsys import PartitionedPlant, is_stable, lft, spectral_abscissa
+from .certify_figures import FIGURE_RTOL_DEFAULT, figure_failures
 from .norms import discrete_hinfnorm, second_norm, sweep_peak
 
 __all__ = ["verify_discrete_loop", "discrete_hinfnorm", "sweep_peak", "design_failures",
            "check_design", "second_norm", "margin_gate_failures", "GAMMA_RTOL_DEFAULT",
-           "DISCRETE_RTOL_DEFAULT", "NORM_CROSS_RTOL_DEFAULT", "MARGIN_RTOL_DEFAULT"]
+           "DISCRETE_RTOL_DEFAULT", "NORM_CROSS_RTOL_DEFAULT", "MARGIN_RTOL_DEFAULT",
+           "FIGURE_RTOL_DEFAULT"]
 
 GAMMA_RTOL_DEFAULT = 1e-7
 """Relative agreement asked between a stored norm and its recomputation: the width of the
@@ -267,7 +270,8 @@ def design_failures(design, *, root: Path | None, mission, header: bytes | None,
                     h_path: Path, gamma_rtol: float = GAMMA_RTOL_DEFAULT,
                     discrete_rtol: float = DISCRETE_RTOL_DEFAULT,
                     norm_cross_rtol: float = NORM_CROSS_RTOL_DEFAULT,
-                    margin_rtol: float = MARGIN_RTOL_DEFAULT, margins: dict | None = None):
+                    margin_rtol: float = MARGIN_RTOL_DEFAULT, margins: dict | None = None,
+                    figure_rtol: float = FIGURE_RTOL_DEFAULT):
     """The gate on one parsed design (shared by ``check`` and ``design``'s pre-write gate).
 
     Parameters
@@ -286,6 +290,9 @@ def design_failures(design, *, root: Path | None, mission, header: bytes | None,
         :data:`NORM_CROSS_RTOL_DEFAULT`, :data:`MARGIN_RTOL_DEFAULT`.
     margins : dict, optional
         Passed to :func:`margin_gate_failures`.
+    figure_rtol : float
+        Every other stored figure recomputed (:func:`mgrs_design.certify_figures.figure_failures`,
+        :data:`~mgrs_design.certify_figures.FIGURE_RTOL_DEFAULT`).
 
     Returns
     -------
@@ -340,11 +347,20 @@ def design_failures(design, *, root: Path | None, mission, header: bytes | None,
         fails += _norm_cross_failure(name, "discrete ||N_d||inf",
                                      float(disc["discrete_gamma"]),
                                      second_norm(*lft(P_d, K_d), dt), norm_cross_rtol)
+    fresh_margins = None
     if stable and disc["discrete_stable"]:
+        from .margins import margin_metrics
+
+        fresh_margins = margin_metrics(design.raw) if margins is None else margins
         fails += margin_gate_failures(design, getattr(mission, "margins", None),
-                                      margins=margins, margin_rtol=margin_rtol)
+                                      margins=fresh_margins, margin_rtol=margin_rtol)
     else:
         fails.append(f"{name}: margin: not computed (a loop is unstable)")
+    P_d, K_d, dt = _blocks(design)
+    fails += figure_failures(design, root=root, disc=disc, loop_d=(*lft(P_d, K_d), dt),
+                             fresh_margins=fresh_margins, CL=N, gamma=norm,
+                             current=not stale, gamma_rtol=gamma_rtol,
+                             figure_rtol=figure_rtol)
     if header is None:
         fails.append(f"{h_path}: header missing; run mgrs-design design all")
     else:

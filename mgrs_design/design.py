@@ -31,10 +31,10 @@ from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
+from .certify_figures import band_inverse_weight_max, loop_figures
 from .errors import CertificationError
 from .linsys import as_arrays, balance_states, finite_or_none, scale_states
-from .interconnect import (LOOPS, diagonal_weight, effective_plant, generalized_plant,
-                           loop_blocks, partition, partitioned_plant, rate_generalized_plant,
+from .interconnect import (LOOPS, generalized_plant, partition, partitioned_plant,
                            signal_names)
 from .mission import Mission, load_mission
 from .shaping import LoopWeights, load_weights
@@ -143,19 +143,6 @@ class DesignResult:
     K_full: Any = field(default=None, repr=False)
 
 
-def band_inverse_weight_max(weight, band_hz: Sequence[float], *,
-                            points_per_decade: int = 400) -> float:
-    """``max over the band of 1 / |w(j 2 pi f)|`` (dense log grid, band edges included).
-
-    For the drag-free ``w_p`` this is the r_c ASD that ``gamma < 1`` guarantees in the band;
-    eq. (18) asks for at most 1e-7 m/rtHz.
-    """
-    lo, hi = float(band_hz[0]), float(band_hz[1])
-    n = max(int(math.ceil(math.log10(hi / lo) * points_per_decade)) + 1, 2)
-    f = np.logspace(math.log10(lo), math.log10(hi), n)
-    return float(np.max(1.0 / weight.magnitude(f)))
-
-
 def scaled_realization(sys):
     """``sys`` after an exact diagonal state scaling (powers of 2) that balances its matrices.
 
@@ -208,8 +195,6 @@ def synthesize(inputs: DesignInputs, *, hinfsyn: Callable | None = None,
         ``CertificationError`` with ``gate`` ``"reduced_stability"`` or ``"reduced_gamma"``)
         when the reduced closed loop is unstable or exceeds the allowed increase.
     """
-    from .analysis import loop_metrics
-
     if hinfsyn is None or hinfnorm is None:
         from . import hinf
         hinfsyn = hinfsyn or hinf.hinfsyn
@@ -238,28 +223,13 @@ def synthesize(inputs: DesignInputs, *, hinfsyn: Callable | None = None,
         K, CL, gamma, peak, reduction = _reduce(Pp, P, K, CL, gamma, peak,
                                                  weights.reduction, hinfnorm, loop)
 
-    b = loop_blocks(loop, mission, weights, delay=True)
-    names = signal_names(loop)
-    G_eff = effective_plant(loop, mission, weights, delay=True)
-    Wp = diagonal_weight(weights.w_p, "W_p", names["measurement"])
-    Wn = diagonal_weight(weights.w_n, "W_n", names["measurement"])
-    Wd = diagonal_weight(list(weights.w_d), "W_d", weights.axes)
-    band = mission.requirements.band_hz
-    metrics = loop_metrics(G_eff, K, Wp=Wp, Wd=Wd, Wn=Wn, band_hz=band, rate=False,
-                           G=b["plant"], N=CL)
-    if loop != "drag_free":
-        # Sec. 6.3 N_rate = diag(s) [S_o G W_d, -T_o W_n], closed around the plant's own rate
-        # states (exact, no series realization through the undamped open-loop poles)
-        P_rate = rate_generalized_plant(loop, mission, weights, delay=True)
-        N_rate = P_rate.lft(K, Pp.n_control, Pp.n_measurement)
-        rate_norm, rate_peak = hinfnorm(N_rate)
-        metrics["rate_norm"] = float(rate_norm)
-        metrics["rate_peak_hz"] = finite_or_none(float(rate_peak) / (2.0 * math.pi))
+    metrics = loop_figures(loop, mission, weights, K, CL, hinfnorm)
+    inverse_wp = metrics.pop("max_inverse_wp_in_band")      # the stored key order is kept
     metrics["gamma_engine"] = g_engine
     bracket = getattr(res, "bracket", None)
     if bracket is not None:
         metrics["gamma_lower"], metrics["gamma_upper"] = (finite_or_none(bracket[0]), finite_or_none(bracket[1]))
-    metrics["max_inverse_wp_in_band"] = band_inverse_weight_max(weights.w_p, band)
+    metrics["max_inverse_wp_in_band"] = inverse_wp
     metrics["controller_states"] = int(K.nstates)
     metrics["controller_states_full"] = int(K_full.nstates)
     metrics["gamma_full_order"] = float(gamma_full)

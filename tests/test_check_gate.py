@@ -154,9 +154,11 @@ def test_tamper_without_resealing_fails_the_content_digest(root, capsys):
 
 
 def test_check_rebuild_catches_a_consistent_tamper(root, capsys):
-    # metrics are outside every recomputation; only re-synthesis can tell
+    # gamma_full_order is a figure of the full-order controller, which the file does not hold:
+    # check holds it to the reduction rule and the engine's bracket (an edit of 0.1 % keeps
+    # both), and only re-synthesis can tell
     def edit(doc):
-        doc["metrics"]["peak_s"] = doc["metrics"]["peak_s"] * 1.001
+        doc["metrics"]["gamma_full_order"] = doc["metrics"]["gamma_full_order"] * 1.001
     _edit(root, "pitch", edit, header=True)
     rc, _, err = _run(capsys, "check", "--root", root)
     assert rc == 0

@@ -206,6 +206,22 @@ def read_design(path: str | Path, *, mission: Any = None) -> Design:
     return design_from_bytes(data, path, mission=mission)
 
 
+class _DuplicateKey(Exception):
+    def __init__(self, key: str):
+        super().__init__(key)
+        self.key = key
+
+
+def _unique_keys(pairs: list) -> dict:
+    """``object_pairs_hook`` refusing a key given twice (``json`` keeps the last silently)."""
+    out: dict = {}
+    for k, v in pairs:
+        if k in out:
+            raise _DuplicateKey(k)
+        out[k] = v
+    return out
+
+
 def design_from_bytes(data: bytes, path: str | Path = "<document>", *,
                       mission: Any = None) -> Design:
     """Parse and validate the bytes of a design file (read once by the caller, e.g. verified
@@ -221,7 +237,10 @@ def design_from_bytes(data: bytes, path: str | Path = "<document>", *,
         raise ArtifactError(f"{path}: <file>: expected UTF-8 JSON, found undecodable bytes at "
                             f"byte {exc.start}") from None
     try:
-        doc = json.loads(text)
+        doc = json.loads(text, object_pairs_hook=_unique_keys)
+    except _DuplicateKey as exc:
+        raise ArtifactError(f"{path}: {exc.key}: expected each key once in a JSON object, "
+                            "found it twice") from None
     except json.JSONDecodeError as exc:
         raise ArtifactError(f"{path}: invalid JSON at line {exc.lineno} column {exc.colno}: "
                             f"{exc.msg}") from None

@@ -1,0 +1,198 @@
+"""``check`` recomputes every figure a design stores: an edited figure fails, naming its key.
+
+Each case edits one stored figure of a copy of the committed ``designs/pitch.json`` and reseals
+the set (the header regenerated, ``SHA256SUMS`` rewritten: a tamperer who covers his tracks,
+so that only the recomputation can tell), then runs the gate on that design and asserts that it
+fails with a line naming the edited key. The unedited copy passes the same gate
+(``test_the_unedited_copy_passes_every_figure_check``), so each failure is the edit's.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from mgrs_design.artifact import read_design, write_header
+from mgrs_design.artifact.outputset import MANIFEST_NAME, manifest_text
+from mgrs_design.certify import check_design
+from mgrs_design.cli import main
+from mgrs_design.commands._progress import without_progress
+from mgrs_design.errors import ArtifactError
+from mgrs_design.mission import load_mission
+
+from helpers import copy_project
+
+LOOPS = ("drag_free", "pitch", "roll_yaw")
+
+
+@pytest.fixture(scope="module")
+def project(tmp_path_factory):
+    return copy_project(tmp_path_factory.mktemp("figures"))
+
+
+@pytest.fixture
+def root(project, tmp_path):
+    import shutil
+
+    shutil.copytree(project / "weights", tmp_path / "weights")
+    shutil.copytree(project / "designs", tmp_path / "designs")
+    return tmp_path
+
+
+def _seal(root) -> None:
+    d = root / "designs"
+    files = {f"{lp}{e}": (d / f"{lp}{e}").read_bytes() for lp in LOOPS for e in (".json", ".h")}
+    (d / MANIFEST_NAME).write_text(manifest_text(files))
+
+
+def _edit(root, edit, loop: str = "pitch"):
+    p = root / "designs" / f"{loop}.json"
+    doc = json.loads(p.read_text())
+    edit(doc)
+    p.write_text(json.dumps(doc, indent=2))
+    write_header(p.with_suffix(".h"), read_design(p))
+    _seal(root)
+    return p
+
+
+def _fails(root, loop: str = "pitch") -> list[str]:
+    from mgrs_design.artifact.outputset import load_manifest
+
+    mission = load_mission(root / "weights" / "mission.toml")
+    fails, _ = check_design(root / "designs" / f"{loop}.json", root, mission,
+                            manifest=load_manifest(root / "designs")["files"])
+    return fails
+
+
+def _scale(key: str, factor: float):
+    def edit(doc):
+        doc["metrics"][key] *= factor
+    return edit
+
+
+def _set(key: str, value, where: str = "metrics"):
+    def edit(doc):
+        (doc[where] if where else doc)[key] = value
+    return edit
+
+
+def test_the_unedited_copy_passes_every_figure_check(root):
+    assert _fails(root) == []
+
+
+# one edit per stored figure: (what is edited, the key the failure must name)
+EDITS = {
+    "discrete_stable": (_set("discrete_stable", False), "metrics.discrete_stable"),
+    "stable": (_set("stable", False), "metrics.stable"),
+    "controller_states": (_set("controller_states", 3), "metrics.controller_states"),
+    "plant_states": (_set("plant_states", 11), "metrics.plant_states"),
+    "in_band_index": (_scale("in_band_index", 1.0001), "metrics.in_band_index"),
+    "s_bandwidth_hz": (_scale("s_bandwidth_hz", 1.0001), "metrics.s_bandwidth_hz"),
+    "t_bandwidth_hz": (_scale("t_bandwidth_hz", 0.9999), "metrics.t_bandwidth_hz"),
+    "lower_bound_hz": (_scale("lower_bound_hz", 1.0001), "metrics.lower_bound_hz"),
+    "rate_norm": (_scale("rate_norm", 1.0001), "metrics.rate_norm"),
+    "in_band_implied_asd": (_scale("in_band_implied_asd", 0.9999),
+                            "metrics.in_band_implied_asd"),
+    "peak_s": (_scale("peak_s", 1.0001), "metrics.peak_s"),
+    "peak_t": (_scale("peak_t", 1.0001), "metrics.peak_t"),
+    "s_max_in_band": (_scale("s_max_in_band", 1.0001), "metrics.s_max_in_band"),
+    "t_max_in_band": (_scale("t_max_in_band", 1.0001), "metrics.t_max_in_band"),
+    "n_norm": (_scale("n_norm", 1.0001), "metrics.n_norm"),
+    "max_inverse_wp_in_band": (_scale("max_inverse_wp_in_band", 1.0001),
+                               "metrics.max_inverse_wp_in_band"),
+    "top-level peak_frequency_hz": (_set("peak_frequency_hz", 0.3, where=""),
+                                    "peak_frequency_hz"),
+    "metrics.peak_frequency_hz": (_set("peak_frequency_hz", 0.3), "metrics.peak_frequency_hz"),
+    "peak_s_hz": (_scale("peak_s_hz", 2.0), "metrics.peak_s_hz"),
+    "peak_t_hz": (_scale("peak_t_hz", 0.5), "metrics.peak_t_hz"),
+    "rate_peak_hz": (_scale("rate_peak_hz", 3.0), "metrics.rate_peak_hz"),
+    "discrete_peak_frequency_hz": (_set("discrete_peak_frequency_hz", 0.3),
+                                   "metrics.discrete_peak_frequency_hz"),
+    "discrete_spectral_radius": (_set("discrete_spectral_radius", 0.99999),
+                                 "metrics.discrete_spectral_radius"),
+    "discrete_gamma_sweep": (_scale("discrete_gamma_sweep", 1.0001),
+                             "metrics.discrete_gamma_sweep"),
+    "norm_solver": (_set("norm_solver", "frequency sweep"), "metrics.norm_solver"),
+    "in_band_frequency_hz": (_set("in_band_frequency_hz", 0.5),
+                             "metrics.in_band_frequency_hz"),
+    "in_band_frequency_hz out of the band": (_set("in_band_frequency_hz", 5.0),
+                                             "metrics.in_band_frequency_hz"),
+    "in_band_row": (_set("in_band_row", "z_u_x"), "metrics.in_band_row"),
+    "out_of_band_peak_row": (_set("out_of_band_peak_row", "z_e_theta"),
+                             "metrics.out_of_band_peak_row"),
+    "out_of_band_peak_hz": (_scale("out_of_band_peak_hz", 1.5), "metrics.out_of_band_peak_hz"),
+    "margin_gain_db": (_scale("margin_gain_db", 1.001), "metrics.margin_gain_db"),
+    "margin_phase_deg": (_scale("margin_phase_deg", 1.001), "metrics.margin_phase_deg"),
+    "margin_delay_s": (_scale("margin_delay_s", 1.001), "metrics.margin_delay_s"),
+    "margin_disk_input_alpha": (_scale("margin_disk_input_alpha", 1.001),
+                                "metrics.margin_disk_input_alpha"),
+    "gamma_full_order below the engine's lower bound": (
+        _scale("gamma_full_order", 0.99), "metrics.gamma_full_order"),
+    "gamma_full_order breaking the reduction rule": (
+        _scale("gamma_full_order", 0.995), "metrics.gamma_full_order"),
+    "gamma_lower above gamma_upper": (_scale("gamma_lower", 1.01), "metrics.gamma_lower"),
+    "controller_states_full": (_set("controller_states_full", 12),
+                               "metrics.reduction.order_full"),
+    "version": (_set("version", "0.0.9", where="provenance"), "provenance.version"),
+}
+
+
+def _reduction(key, value):
+    def edit(doc):
+        doc["metrics"]["reduction"][key] = value
+    return edit
+
+
+EDITS["reduction.order"] = (_reduction("order", 6), "metrics.reduction.order")
+EDITS["reduction.error_bound"] = (_reduction("error_bound", 1e-3), "metrics.reduction.error_bound")
+EDITS["reduction.hankel_singular_values"] = (
+    _reduction("hankel_singular_values", [1.0, 0.5]), "metrics.reduction.hankel_singular_values")
+
+
+@pytest.mark.parametrize("case", sorted(EDITS))
+def test_an_edited_stored_figure_fails_the_gate_naming_its_key(root, case):
+    edit, key = EDITS[case]
+    path = _edit(root, edit)
+    fails = _fails(root)
+    assert any(line.startswith(f"{path}: {key}:") for line in fails), fails
+
+
+def test_a_peak_frequency_anywhere_on_the_plateau_of_its_peak_passes(root):
+    # the stored frequency of a peak is checked by the gain there: the pitch loop's N peaks on
+    # a low-frequency plateau, so a nearby frequency on the plateau is as good a witness
+    doc = json.loads((root / "designs" / "pitch.json").read_text())
+    f = doc["peak_frequency_hz"]
+    _edit(root, _set("peak_frequency_hz", f * (1 + 1e-4), where=""))
+    assert [x for x in _fails(root) if ": peak_frequency_hz:" in x] == []
+
+
+def test_a_duplicate_key_in_a_design_file_is_refused_naming_it(root):
+    p = root / "designs" / "pitch.json"
+    text = p.read_text()
+    p.write_text(text.replace('\n  "gamma": ', '\n  "gamma": 0.9999,\n  "gamma": ', 1))
+    _seal(root)
+    with pytest.raises(ArtifactError, match=r"pitch\.json: gamma: expected each key once"):
+        _fails(root)
+
+
+def test_check_with_a_duplicate_key_exits_2_with_one_line(root, capsys):
+    p = root / "designs" / "pitch.json"
+    p.write_text(p.read_text().replace('\n  "gamma": ', '\n  "gamma": 0.9999,\n  "gamma": ', 1))
+    _seal(root)
+    rc = main(["check", "--root", str(root)])
+    err = without_progress(capsys.readouterr().err)
+    assert rc == 2
+    assert [e for e in err if "pitch.json" in e] == [
+        f"mgrs-design check: error: {p}: gamma: expected each key once in a JSON object, "
+        "found it twice"]
+
+
+def test_check_names_an_edited_figure_on_the_command_line(root, capsys):
+    path = _edit(root, _set("controller_states", 3))
+    rc = main(["check", "--root", str(root)])
+    err = without_progress(capsys.readouterr().err)
+    assert rc == 1
+    assert any(e.startswith(f"mgrs-design check: FAIL: {path}: metrics.controller_states: "
+                            "expected 7 (the states of controller.continuous), found 3")
+               for e in err), err
