@@ -61,8 +61,32 @@ def load_toml(path: str | Path) -> dict[str, Any]:
         raise InputError(path, "<file>", "a readable TOML file", f"<{exc.strerror}>") from None
     except UnicodeDecodeError:
         raise InputError(path, "<syntax>", "UTF-8 encoded TOML", "<undecodable bytes>") from None
+    except RecursionError:
+        raise InputError(path, "<syntax>", "TOML values nested at most a few hundred deep",
+                         "<values nested too deeply to parse>") from None
     except tomllib.TOMLDecodeError as exc:
+        key = _duplicate_key(data.decode("utf-8")) if "overwrite" in str(exc) else None
+        if key is not None:
+            raise InputError(path, key, "each key once in its table",
+                             "<the key given twice>") from None
         raise InputError(path, "<syntax>", "valid TOML", f"<{exc}>") from None
+
+
+def _duplicate_key(text: str) -> str | None:
+    """The ``line N: key`` where ``text`` first sets a key already set (tomllib says only
+    "Cannot overwrite a value"): the shortest prefix of whole lines that fails to parse for
+    that reason ends on it (at most one parse per line, only on this error path)."""
+    lines = text.splitlines(keepends=True)
+    for n in range(1, len(lines) + 1):
+        try:
+            tomllib.loads("".join(lines[:n]))
+        except tomllib.TOMLDecodeError as exc:
+            if "overwrite" in str(exc):
+                key = lines[n - 1].split("=", 1)[0].strip() or lines[n - 1].strip()
+                return f"line {n}: {key}"
+        except RecursionError:
+            return None
+    return None
 
 
 @dataclass

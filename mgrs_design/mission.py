@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from .config import Table, load_toml
+from .mission_ranges import bounds as _r
 
 __all__ = [
     "Mission", "Orbit", "Masses", "Inertia", "Stiffness", "TestMass", "Thrusters", "Delays",
@@ -298,11 +299,14 @@ def _vec3(t: Table, key: str, **kw) -> tuple[float, float, float]:
     return t.vector(key, 3, **kw)  # type: ignore[return-value]
 
 
+def _num(t: Table, key: str, positive: bool = False) -> float:
+    """``[t] key`` in its physical range (:data:`mgrs_design.mission_ranges.RANGES`)."""
+    return t.number(key, **_r(t.name, key, positive=positive))
+
+
 def _delay(t: Table, key: str) -> float:
     """A loop delay in (0, 10] s: the Pade model of Sec. 6.2 / 6.3 needs a positive delay."""
-    value = t.number(key, positive=True, max=10.0,
-                     why="a loop delay in s, modelled by a first-order Pade approximant")
-    return value
+    return _num(t, key, positive=True)
 
 
 def load_mission(path: str | Path | None = None) -> Mission:
@@ -328,28 +332,24 @@ def load_mission(path: str | Path | None = None) -> Mission:
 
     t = top.table("orbit")
     orbit = Orbit(
-        altitude_m=t.number("altitude_m", min=100e3, max=100000e3),
-        earth_mu_m3_s2=t.number("earth_mu_m3_s2", positive=True),
-        earth_radius_m=t.number("earth_radius_m", positive=True),
-        design_mean_motion_rad_s=t.number("design_mean_motion_rad_s", positive=True, max=1e-2),
+        altitude_m=_num(t, "altitude_m"),
+        earth_mu_m3_s2=_num(t, "earth_mu_m3_s2", positive=True),
+        earth_radius_m=_num(t, "earth_radius_m", positive=True),
+        design_mean_motion_rad_s=_num(t, "design_mean_motion_rad_s", positive=True),
     )
     t.done()
 
     t = top.table("masses")
     masses = Masses(
-        satellite_kg=t.number("satellite_kg", min=1.0, max=5000.0,
-                              why="a satellite mass in kg, CubeSat to beyond GOCE"),
-        test_mass_kg=t.number("test_mass_kg", min=1e-3, max=10.0,
-                              why="a test-mass mass in kg, from a gram to ten kilograms"))
+        satellite_kg=_num(t, "satellite_kg"),
+        test_mass_kg=_num(t, "test_mass_kg"))
     t.done()
     if masses.test_mass_kg >= masses.satellite_kg:
         raise t.fail("test_mass_kg", "a test mass lighter than the satellite",
                      masses.test_mass_kg)
 
     t = top.table("inertia")
-    inertia = Inertia(principal_kg_m2=_vec3(t, "principal_kg_m2", min=1e-3, max=1e4,
-                                            why="principal moments in kg m^2 of a satellite "
-                                            "of 1 to 5000 kg"))
+    inertia = Inertia(principal_kg_m2=_vec3(t, "principal_kg_m2", **_r(t.name, "principal_kg_m2")))
     t.done()
     jx, jy, jz = inertia.principal_kg_m2
     if jx + jy < jz or jy + jz < jx or jx + jz < jy:
@@ -358,31 +358,31 @@ def load_mission(path: str | Path | None = None) -> Mission:
 
     t = top.table("stiffness")
     stiffness = Stiffness(
-        k_em_s2=_vec3(t, "k_em_s2", nonnegative=True, max=1e-3),
-        k_gg_s2=_vec3(t, "k_gg_s2", nonnegative=True, max=1e-3),
-        k_design_s2=_vec3(t, "k_design_s2", nonnegative=True, max=1e-3),
-        r_eq_m=_vec3(t, "r_eq_m", min=-1.0, max=1.0),
-        bias_m_s2=_vec3(t, "bias_m_s2", min=-1e-3, max=1e-3),
+        k_em_s2=_vec3(t, "k_em_s2", **_r(t.name, "k_em_s2")),
+        k_gg_s2=_vec3(t, "k_gg_s2", **_r(t.name, "k_gg_s2")),
+        k_design_s2=_vec3(t, "k_design_s2", **_r(t.name, "k_design_s2")),
+        r_eq_m=_vec3(t, "r_eq_m", **_r(t.name, "r_eq_m")),
+        bias_m_s2=_vec3(t, "bias_m_s2", **_r(t.name, "bias_m_s2")),
     )
     t.done()
 
     t = top.table("test_mass")
-    test_mass = TestMass(direct_asd_m_s2_rthz=t.number("direct_asd_m_s2_rthz", positive=True),
-                         direct_bandwidth_hz=t.number("direct_bandwidth_hz", positive=True))
+    test_mass = TestMass(direct_asd_m_s2_rthz=_num(t, "direct_asd_m_s2_rthz", positive=True),
+                         direct_bandwidth_hz=_num(t, "direct_bandwidth_hz", positive=True))
     t.done()
 
     t = top.table("thrusters")
     thrusters = Thrusters(
-        time_constant_s=t.number("time_constant_s", positive=True, max=10.0),
-        resolution_n=t.number("resolution_n", nonnegative=True),
-        torque_resolution_nm=t.number("torque_resolution_nm", nonnegative=True),
-        noise_n_rthz=t.number("noise_n_rthz", positive=True),
-        min_thrust_n=t.number("min_thrust_n", nonnegative=True),
-        max_thrust_n=t.number("max_thrust_n", positive=True),
-        isp_s=t.number("isp_s", positive=True),
-        mean_thrust_n=t.number("mean_thrust_n", positive=True),
+        time_constant_s=_num(t, "time_constant_s", positive=True),
+        resolution_n=_num(t, "resolution_n"),
+        torque_resolution_nm=_num(t, "torque_resolution_nm"),
+        noise_n_rthz=_num(t, "noise_n_rthz", positive=True),
+        min_thrust_n=_num(t, "min_thrust_n"),
+        max_thrust_n=_num(t, "max_thrust_n", positive=True),
+        isp_s=_num(t, "isp_s", positive=True),
+        mean_thrust_n=_num(t, "mean_thrust_n", positive=True),
         active_count=t.integer("active_count", min=1, max=1000),
-        g0_m_s2=t.number("g0_m_s2", positive=True),
+        g0_m_s2=_num(t, "g0_m_s2", positive=True),
     )
     t.done()
     if thrusters.max_thrust_n <= thrusters.min_thrust_n:
@@ -394,53 +394,61 @@ def load_mission(path: str | Path | None = None) -> Mission:
     t.done()
 
     t = top.table("sampling")
-    sampling = Sampling(drag_free_hz=t.number("drag_free_hz", positive=True, max=1e4),
-                        attitude_hz=t.number("attitude_hz", positive=True, max=1e4),
+    sampling = Sampling(drag_free_hz=_num(t, "drag_free_hz", positive=True),
+                        attitude_hz=_num(t, "attitude_hz", positive=True),
                         delay_samples=t.integer("delay_samples", min=0, max=100))
     t.done()
 
     t = top.table("sensors")
     sensors = Sensors(
-        gnss_position_sigma_m=t.number("gnss_position_sigma_m", nonnegative=True),
-        gnss_velocity_sigma_m_s=t.number("gnss_velocity_sigma_m_s", nonnegative=True),
-        gnss_rate_hz=t.number("gnss_rate_hz", positive=True),
-        star_tracker_sigma_arcsec=t.number("star_tracker_sigma_arcsec", nonnegative=True),
-        star_tracker_rate_hz=t.number("star_tracker_rate_hz", positive=True),
-        ekf_rate_hz=t.number("ekf_rate_hz", positive=True),
-        doss_noise_m_rthz=t.number("doss_noise_m_rthz", positive=True),
+        gnss_position_sigma_m=_num(t, "gnss_position_sigma_m"),
+        gnss_velocity_sigma_m_s=_num(t, "gnss_velocity_sigma_m_s"),
+        gnss_rate_hz=_num(t, "gnss_rate_hz", positive=True),
+        star_tracker_sigma_arcsec=_num(t, "star_tracker_sigma_arcsec"),
+        star_tracker_rate_hz=_num(t, "star_tracker_rate_hz", positive=True),
+        ekf_rate_hz=_num(t, "ekf_rate_hz", positive=True),
+        doss_noise_m_rthz=_num(t, "doss_noise_m_rthz", positive=True),
     )
     t.done()
 
     t = top.table("requirements")
-    band = t.vector("band_hz", 2, positive=True)
+    band = t.vector("band_hz", 2, **_r(t.name, "band_hz", positive=True))
     if not band[0] < band[1]:
         raise t.fail("band_hz", "[f_low, f_high] with f_low < f_high", list(band))
+    slow = min(("drag_free_hz", sampling.drag_free_hz), ("attitude_hz", sampling.attitude_hz),
+               key=lambda kv: kv[1])
+    if not band[1] < slow[1] / 2.0:
+        # both loops are held to the band (eq. 18, eq. 27): each must resolve it
+        raise t.fail("band_hz", f"a band below {slow[1] / 2.0:g} Hz, the Nyquist frequency of "
+                     f"the loop sampled at [sampling] {slow[0]} = {slow[1]:g} Hz (a sampled "
+                     "loop cannot act on a band above it)", list(band))
     requirements = Requirements(
         band_hz=band,  # type: ignore[arg-type]
-        residual_acceleration_m_s2_rthz=t.number("residual_acceleration_m_s2_rthz", positive=True),
-        control_error_m_rthz=t.number("control_error_m_rthz", positive=True),
-        angle_rad_rthz=t.number("angle_rad_rthz", positive=True),
-        rate_rad_s_rthz=t.number("rate_rad_s_rthz", positive=True),
-        acceleration_rad_s2_rthz=t.number("acceleration_rad_s2_rthz", positive=True),
-        thrust_noise_axis_m_s2_rthz=t.number("thrust_noise_axis_m_s2_rthz", positive=True),
+        residual_acceleration_m_s2_rthz=_num(t, "residual_acceleration_m_s2_rthz", positive=True),
+        control_error_m_rthz=_num(t, "control_error_m_rthz", positive=True),
+        angle_rad_rthz=_num(t, "angle_rad_rthz", positive=True),
+        rate_rad_s_rthz=_num(t, "rate_rad_s_rthz", positive=True),
+        acceleration_rad_s2_rthz=_num(t, "acceleration_rad_s2_rthz", positive=True),
+        thrust_noise_axis_m_s2_rthz=_num(t, "thrust_noise_axis_m_s2_rthz", positive=True),
     )
     t.done()
 
     t = top.table("monte_carlo")
-    k_range = t.vector("stiffness_s2", 2)
+    k_range = t.vector("stiffness_s2", 2, **_r(t.name, "stiffness_s2"))
     if not k_range[0] <= k_range[1]:
         raise t.fail("stiffness_s2", "[k_min, k_max] with k_min <= k_max", list(k_range))
     monte_carlo = MonteCarloRanges(
-        omega_deviation_rad_s=t.number("omega_deviation_rad_s", nonnegative=True),
-        omega_dot_rad_s2=t.number("omega_dot_rad_s2", nonnegative=True),
+        omega_deviation_rad_s=_num(t, "omega_deviation_rad_s"),
+        omega_dot_rad_s2=_num(t, "omega_dot_rad_s2"),
         stiffness_s2=k_range,  # type: ignore[arg-type]
     )
     t.done()
 
     t = top.table("envelope")
-    envelope = Envelope(force_min_n=_vec3(t, "force_min_n"), force_max_n=_vec3(t, "force_max_n"),
-                        torque_min_nm=_vec3(t, "torque_min_nm"),
-                        torque_max_nm=_vec3(t, "torque_max_nm"))
+    envelope = Envelope(force_min_n=_vec3(t, "force_min_n", **_r(t.name, "force_min_n")),
+                        force_max_n=_vec3(t, "force_max_n", **_r(t.name, "force_max_n")),
+                        torque_min_nm=_vec3(t, "torque_min_nm", **_r(t.name, "torque_min_nm")),
+                        torque_max_nm=_vec3(t, "torque_max_nm", **_r(t.name, "torque_max_nm")))
     t.done()
     for lo_key, hi_key in (("force_min_n", "force_max_n"), ("torque_min_nm", "torque_max_nm")):
         lo, hi = getattr(envelope, lo_key), getattr(envelope, hi_key)
@@ -448,14 +456,14 @@ def load_mission(path: str | Path | None = None) -> Mission:
             raise t.fail(hi_key, f"every entry >= {lo_key} {list(lo)}", list(hi))
 
     t = top.table("environment")
-    drag = t.vector("drag_in_track_n", 2, nonnegative=True)
+    drag = t.vector("drag_in_track_n", 2, **_r(t.name, "drag_in_track_n"))
     if drag[0] > drag[1]:
         raise t.fail("drag_in_track_n", "[min, max] with min <= max", list(drag))
     environment = Environment(
         drag_in_track_n=drag,  # type: ignore[arg-type]
-        srp_cross_track_n=t.number("srp_cross_track_n"),
-        radial_max_n=t.number("radial_max_n", nonnegative=True),
-        magnetic_torque_max_nm=t.number("magnetic_torque_max_nm", nonnegative=True),
+        srp_cross_track_n=_num(t, "srp_cross_track_n"),
+        radial_max_n=_num(t, "radial_max_n"),
+        magnetic_torque_max_nm=_num(t, "magnetic_torque_max_nm"),
     )
     t.done()
     margins = parse_margins(top.table("margins"))

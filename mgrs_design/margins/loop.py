@@ -149,14 +149,25 @@ def _diag_loop(resp: LoopResponse, side: str, j: int) -> Callable[[np.ndarray], 
 
 
 def _roots(fun, f: np.ndarray, vals: np.ndarray, rtol: float, max_iter: int) -> list[float]:
-    """Sign changes of real ``vals`` on the grid, refined by Brent's method in log f."""
+    """Sign changes of real ``vals`` on the grid, refined by Brent's method in log f.
+
+    Brent's method needs the pointwise values at the cell's ends to bracket the root; where
+    they do not (the grid's sign change lies within the evaluation's rounding, e.g. a crossing
+    at a value of order eps, or a value is not finite), the root is the cell's end of smaller
+    ``|vals|`` (to the grid's resolution)."""
     out = []
     s = np.sign(vals)
     for i in np.nonzero(s[:-1] * s[1:] < 0)[0]:
         a, b = math.log(f[i]), math.log(f[i + 1])
-        x = brentq(lambda t: float(fun(math.exp(t))), a, b, xtol=rtol, rtol=4 * _EPS,
-                   maxiter=max_iter)
-        out.append(math.exp(x))
+        fa, fb = float(fun(math.exp(a))), float(fun(math.exp(b)))
+        if fa == 0.0 or fb == 0.0:
+            out.append(math.exp(a if fa == 0.0 else b))
+        elif not fa * fb < 0.0:
+            out.append(float(f[i] if abs(vals[i]) <= abs(vals[i + 1]) else f[i + 1]))
+        else:
+            x = brentq(lambda t: float(fun(math.exp(t))), a, b, xtol=rtol, rtol=4 * _EPS,
+                       maxiter=max_iter)
+            out.append(math.exp(x))
     return out
 
 

@@ -40,6 +40,9 @@ open right half-plane. Magnitudes are held to physical ranges:
 * a ``gain`` that multiplies a ``level`` (and a ``[[covers]]`` gain) is a dimensionless factor
   in [1e-6, 1e6] (:data:`FACTOR_RANGE`): a weight restates a physical spectrum within a few
   decades; six decades away from it means a wrong level or a unit slip;
+* every frequency (corners, ``at_hz``, ``crossover_hz``, a resonance's ``frequency_hz``) lies
+  in [1e-9, 1e5] Hz (:data:`FREQUENCY_RANGE_HZ`), and a resonance's ``peak`` in [1e-6, 1e6]
+  (:data:`FACTOR_RANGE`);
 * every resolved constant (``gain`` alone, ``gain x level``, ``dc`` and ``hf`` of a makeweight)
   lies in [1e-20, 1e20] (:data:`CONSTANT_RANGE`), SI units: this mission's levels span 4e-13
   (test-mass disturbance) to 2.5e12 (its inverse); the range leaves seven decades on either
@@ -72,7 +75,7 @@ from .weights import (LOOP_AXES, TWO_PI, ControllerReduction, LoopWeights, Secti
                       weight_response)
 
 __all__ = ["parse_weight", "parse_reduction", "load_weights", "loop_weights_from_data",
-           "FACTOR_RANGE", "CONSTANT_RANGE", "REDUCTION_METHODS", "GAMMA_INCREASE_RANGE",
+           "FACTOR_RANGE", "CONSTANT_RANGE", "FREQUENCY_RANGE_HZ", "REDUCTION_METHODS", "GAMMA_INCREASE_RANGE",
            "ORDER_MAX"]
 
 FACTOR_RANGE = (1e-6, 1e6)
@@ -91,7 +94,16 @@ GAMMA_INCREASE_RANGE = (0.0, 1.0)
 ORDER_MAX = 10000
 """Largest ``[reduction] order`` accepted (a bound far above any generalized plant's order)."""
 
+FREQUENCY_RANGE_HZ = (1e-9, 1e5)
+"""Range of every frequency of a weight (corners, ``at_hz``, ``crossover_hz``, a resonance's
+``frequency_hz``), in Hz: 1e-9 Hz is a period of 30 years, five decades below the orbital
+frequency (1.7e-4 Hz); 1e5 Hz is a decade above the largest sampling rate a mission accepts.
+Outside it the weight's realization under- or overflows (a pole at 1e-300 Hz)."""
+
 _WHY_FACTOR = "a dimensionless factor on a physical level"
+_WHY_FREQUENCY = ("a frequency in Hz, from a period of 30 years to a decade above the largest "
+                  "sampling rate")
+_WHY_PEAK = "a resonance's magnitude ratio, dimensionless; < 1 a notch"
 _WHY_CONSTANT = "an SI weight constant; this mission's levels span 4e-13 to 2.5e12"
 
 
@@ -99,10 +111,8 @@ def _corner_list(t: Table, key: str) -> tuple[float, ...]:
     if key not in t.data:
         t.raw(key)
         return ()
-    values = t.vector(key)
-    for v in values:
-        if not v > 0:
-            raise t.fail(key, "corner frequencies > 0 Hz", list(values))
+    values = t.vector(key, min=FREQUENCY_RANGE_HZ[0], max=FREQUENCY_RANGE_HZ[1],
+                      why=_WHY_FREQUENCY)
     return tuple(sorted(values))
 
 
@@ -148,7 +158,8 @@ def parse_weight(t: Table, levels: Mapping[str, float], *,
                      f"({_WHY_CONSTANT})", const)
     if invert:
         const = 1.0 / const
-    at_hz = t.number("at_hz", positive=True, required=False, default=None)
+    at_hz = t.number("at_hz", min=FREQUENCY_RANGE_HZ[0], max=FREQUENCY_RANGE_HZ[1],
+                     required=False, default=None, why=_WHY_FREQUENCY)
 
     zeros_hz = _corner_list(t, "zeros_hz")
     poles_hz = _corner_list(t, "poles_hz")
@@ -165,7 +176,8 @@ def parse_weight(t: Table, levels: Mapping[str, float], *,
                       why=_WHY_CONSTANT)
         hf = m.number("hf", positive=True, min=CONSTANT_RANGE[0], max=CONSTANT_RANGE[1],
                       why=_WHY_CONSTANT)
-        fc = m.number("crossover_hz", positive=True)
+        fc = m.number("crossover_hz", min=FREQUENCY_RANGE_HZ[0], max=FREQUENCY_RANGE_HZ[1],
+                      why=_WHY_FREQUENCY)
         mag = m.number("crossover_gain", positive=True)
         order = m.integer("order", min=1, max=3) if "order" in m.data else 1
         if "order" not in m.data:
@@ -187,9 +199,10 @@ def parse_weight(t: Table, levels: Mapping[str, float], *,
         raise t.fail("resonance", "an array of tables [[...resonance]]", resonances)
     for i, r in enumerate(resonances):
         rt = Table(t.source, f"{t.name}.resonance[{i}]", r)
-        fn = rt.number("frequency_hz", positive=True)
+        fn = rt.number("frequency_hz", min=FREQUENCY_RANGE_HZ[0], max=FREQUENCY_RANGE_HZ[1],
+                       why=_WHY_FREQUENCY)
         zeta = rt.number("damping", positive=True, max=10.0)
-        peak = rt.number("peak", positive=True)
+        peak = rt.number("peak", min=FACTOR_RANGE[0], max=FACTOR_RANGE[1], why=_WHY_PEAK)
         rt.done()
         sections.append(Section("resonance", (TWO_PI * fn, zeta, peak)))
     covers = _parse_covers(t, levels, orbital_hz)
@@ -296,7 +309,8 @@ def _parse_covers(t: Table, levels: Mapping[str, float], orbital_hz: float | Non
             f, key = k * orbital_hz, "harmonic"
             ct_.raw("at_hz")
         else:
-            f, key = ct_.number("at_hz", nonnegative=True), "at_hz"
+            f, key = ct_.number("at_hz", nonnegative=True, max=FREQUENCY_RANGE_HZ[1],
+                                why=_WHY_FREQUENCY), "at_hz"
             ct_.raw("harmonic")
         ct_.done()
         label = name if gain == 1.0 else f"{gain:g} x {name}"
