@@ -196,3 +196,43 @@ def test_check_names_an_edited_figure_on_the_command_line(root, capsys):
     assert any(e.startswith(f"mgrs-design check: FAIL: {path}: metrics.controller_states: "
                             "expected 7 (the states of controller.continuous), found 3")
                for e in err), err
+
+
+# -- check --json ----------------------------------------------------------------------------
+def test_check_json_is_one_object_with_a_verdict_per_loop(root, capsys):
+    rc = main(["check", "--root", str(root), "--json"])
+    cap = capsys.readouterr()
+    doc = json.loads(cap.out)
+    assert rc == 0 and doc["passed"] is True and doc["status"] == 0
+    assert {k: v["verdict"] for k, v in doc["loops"].items()} == dict.fromkeys(LOOPS, "pass")
+    assert all(v["failures"] == [] for v in doc["loops"].values()) and doc["failures"] == []
+    assert sum(line.startswith("ok ") for line in cap.err.splitlines()) == 3
+
+
+def test_check_json_names_a_failing_loop_and_its_failures(root, capsys):
+    path = _edit(root, _set("controller_states", 3))
+    (root / "designs" / "roll_yaw.json").unlink()
+    rc = main(["check", "--root", str(root), "--json"])
+    cap = capsys.readouterr()
+    doc = json.loads(cap.out)
+    assert rc == 1 and doc["passed"] is False and doc["status"] == 1
+    assert doc["loops"]["drag_free"]["verdict"] == "pass"
+    assert doc["loops"]["roll_yaw"]["verdict"] == "missing"
+    pitch = doc["loops"]["pitch"]
+    assert pitch["verdict"] == "fail"
+    assert any(f.startswith(f"{path}: metrics.controller_states:") for f in pitch["failures"])
+    # the failures are on stderr too, one FAIL line each
+    fails = [e for e in cap.err.splitlines() if e.startswith("mgrs-design check: FAIL: ")]
+    assert len(fails) == len(pitch["failures"]) + len(doc["loops"]["roll_yaw"]["failures"]) + \
+        len(doc["failures"])
+
+
+def test_check_json_reports_an_unreadable_design_with_status_2(root, capsys):
+    p = root / "designs" / "pitch.json"
+    p.write_text(p.read_text().replace('\n  "gamma": ', '\n  "gamma": 0.9999,\n  "gamma": ', 1))
+    _seal(root)
+    rc = main(["check", "--root", str(root), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert rc == 2 and doc["status"] == 2
+    assert doc["loops"]["pitch"]["verdict"] == "unreadable"
+    assert "gamma: expected each key once" in doc["loops"]["pitch"]["error"]

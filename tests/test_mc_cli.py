@@ -26,8 +26,10 @@ def _files(out: Path) -> dict[str, bytes]:
 
 
 def test_mc_jobs_1_and_2_give_byte_identical_files(tmp_path, capsys):
-    rc1, out1 = _run(tmp_path, "j1", "--jobs", "1", "--no-certificate")
-    rc2, out2 = _run(tmp_path, "j2", "--jobs", "2", "--no-certificate")
+    # two chunks of samples, so that --jobs 2 runs two workers (it is capped by the chunks)
+    many = ("--samples", "206")
+    rc1, out1 = _run(tmp_path, "j1", "--jobs", "1", "--no-certificate", *many)
+    rc2, out2 = _run(tmp_path, "j2", "--jobs", "2", "--no-certificate", *many)
     capsys.readouterr()
     assert rc1 == rc2
     f1, f2 = _files(out1), _files(out2)
@@ -37,10 +39,10 @@ def test_mc_jobs_1_and_2_give_byte_identical_files(tmp_path, capsys):
     for key in ("samples", "seed", "stable", "max_hinf", "quantiles", "worst_case", "ranges",
                 "loop", "requirements_met", "margins"):
         assert key in s
-    assert s["samples"] == 6 and s["seed"] == 3 and s["loop"] == "drag_free"
+    assert s["samples"] == 206 and s["seed"] == 3 and s["loop"] == "drag_free"
     rows = f1["samples.csv"].decode().strip().splitlines()
     head = rows[0].split(",")
-    assert len(rows) == 7
+    assert len(rows) == 207
     col = {n: i for i, n in enumerate(head)}
     hinf = np.array([float(r.split(",")[col["hinf"]]) for r in rows[1:]])
     meets = np.array([int(r.split(",")[col["meets"]]) for r in rows[1:]])
@@ -164,3 +166,32 @@ def test_mc_search_reports_a_certified_worst_case_at_least_the_worst_sample(tmp_
     assert rc == (0 if s["passed"] else 1)
     if ws["hinf"] >= 1.0:
         assert rc == 1 and not s["passed"]
+
+
+@pytest.mark.parametrize("jobs, samples, cpus, want", [
+    (1000, 20, 2, 1), (1000, 401, 2, 2), (1000, 401, 8, 3), (2, 6, 2, 1), (1, 401, 8, 1),
+])
+def test_mc_workers_are_capped_by_the_chunks_and_the_cpus(monkeypatch, jobs, samples, cpus,
+                                                         want):
+    import os
+
+    from mgrs_design.robust.executors import worker_count
+
+    monkeypatch.setattr(os, "cpu_count", lambda: cpus)
+    assert worker_count(jobs, samples) == want
+
+
+def test_mc_jobs_above_the_chunk_count_notes_the_cap_and_forks_no_worker(tmp_path, capsys,
+                                                                        monkeypatch):
+    import mgrs_design.robust.executors as ex
+
+    def no_pool(*a, **k):
+        raise AssertionError("a process pool was started for a single chunk")
+    monkeypatch.setattr(ex, "_process_pool", no_pool)
+    rc, out = _run(tmp_path, "capped", "--jobs", "1000", "--samples", "20", "--no-certificate",
+                   "--no-figures")
+    err = capsys.readouterr().err.splitlines()
+    assert rc in (0, 1)
+    assert [e for e in err if "note" in e] == [
+        "mgrs-design mc: note: --jobs 1000 capped to 1 worker (20 samples are 1 chunk of at "
+        f"most 200; {__import__('os').cpu_count()} CPUs)"]

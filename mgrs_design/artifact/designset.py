@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Iterable, Mapping
 
 from ..errors import ArtifactError
 from ..project import DESIGN_COMMAND
@@ -95,8 +95,26 @@ def read_design_files(designs_dir: str | Path, loops: Iterable[str] = LOOPS
     return out
 
 
+def _override_stale(design: Design, inputs: Mapping[str, Path]) -> str | None:
+    """Why ``design`` is stale for an input file given in place of its recorded one (None:
+    each given file has the bytes the design was made from)."""
+    from .provenance import file_sha256
+
+    recorded = design.provenance["input_files"]
+    for rel, path in sorted(inputs.items()):
+        want = recorded.get(rel)
+        path = Path(path)
+        if want is not None and (not path.is_file() or file_sha256(path) != want):
+            return (f"{design.path}: provenance.input_files: expected {path} to have the "
+                    f"recorded sha256 of {rel} the design was made from, found other bytes "
+                    f"(stale design for these inputs); run {DESIGN_COMMAND} with them, or "
+                    "run with the files the designs were made from")
+    return None
+
+
 def load_design_set(designs_dir: str | Path, mission: Any, root: str | Path,
-                    loops: Iterable[str] = LOOPS) -> dict[str, Design]:
+                    loops: Iterable[str] = LOOPS, *,
+                    inputs: Mapping[str, Path] | None = None) -> dict[str, Design]:
     """The verified, current designs of ``loops``; what ``mc`` and ``simulate`` run on.
 
     Parameters
@@ -109,6 +127,9 @@ def load_design_set(designs_dir: str | Path, mission: Any, root: str | Path,
         Repository root the recorded input files are relative to.
     loops : iterable of str
         Loops required (default every declared loop).
+    inputs : mapping, optional
+        ``{recorded relative path: file}`` for input files the caller uses in place of the
+        project's (``simulate --mission``, ``--thrusters``): each must have the recorded bytes.
 
     Raises
     ------
@@ -125,7 +146,7 @@ def load_design_set(designs_dir: str | Path, mission: Any, root: str | Path,
             raise ArtifactError(f"{d.path}: provenance.input_files: expected the recorded "
                                 f"sha256 of {stale[0]}, found a changed or missing file (stale "
                                 f"design); run {DESIGN_COMMAND}")
-        why = sampling_mismatch(d, mission)
+        why = _override_stale(d, inputs or {}) or sampling_mismatch(d, mission)
         if why:
             raise ArtifactError(why)
         why = header_mismatch(d, f.header_bytes, Path(designs_dir) / f"{loop}.h")

@@ -1,4 +1,4 @@
-"""``mgrs-design check [--root DIR] [--rebuild]``: the ||N||inf < 1 gate over the design set.
+"""``mgrs-design check [--root DIR] [--rebuild] [--json]``: the ||N||inf < 1 gate over the set.
 
 Every loop the project declares (``drag_free``, ``pitch``, ``roll_yaw``) must have its
 ``designs/<loop>.json`` and ``designs/<loop>.h``; a missing one fails. For each design, read
@@ -27,7 +27,11 @@ from the bytes on disk (each file read once), then, independently of the numbers
   recomputed from the file's generalized plants and controllers and must meet the mission's
   ``[margins]`` requirements (one line per failure naming the loop, the channel, the margin,
   the value and the requirement); the stored ``metrics.margins`` must agree with the
-  recomputation within ``MARGIN_RTOL_DEFAULT``.
+  recomputation within ``MARGIN_RTOL_DEFAULT``;
+* every other stored figure (bandwidths, peaks and their frequencies, the in-band index,
+  N_rate, the discrete loop's figures, state counts, flags, the full-order figures against the
+  reduction rule, ``provenance.version``) recomputed or held to what it summarizes
+  (:mod:`mgrs_design.certify_figures`, ``FIGURE_RTOL_DEFAULT``).
 
 The certification itself is :mod:`mgrs_design.certify` (:func:`~mgrs_design.certify.check_design`,
 the same gate ``design`` runs before it writes); this module is its command line.
@@ -38,11 +42,18 @@ requires the files (JSON, header, manifest) to be byte-identical to the result.
 The project folder is ``--root`` or else the nearest parent of the current directory holding
 ``weights/mission.toml`` (:func:`mgrs_design.project.find_root`).
 
+``--json`` prints one JSON object on stdout: ``passed``, ``status`` (the exit status),
+``designs``, ``loops`` (per loop its ``file``, ``verdict`` ``pass``/``fail``/``missing``/
+``unreadable``, its ``failures`` and, when it passes, its ``summary``; ``error`` when
+unreadable), the set's own ``failures`` (content digests) and, with ``--rebuild``, ``rebuild``.
+The ``ok`` and ``FAIL`` lines go to stderr.
+
 Exit status: 0 all pass, 1 a check failed, 2 a design file is corrupt (unreadable or invalid).
 """
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 from pathlib import Path
@@ -90,6 +101,9 @@ def register(subparsers) -> None:
                         "mgrs_design.certify.MARGIN_RTOL_DEFAULT, 1e-6)")
     p.add_argument("--rebuild", action="store_true",
                    help="also re-synthesize every loop in memory and compare bytes with the files")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object on stdout (the verdict and failures of each "
+                        "loop and of the set); messages stay on stderr")
     p.set_defaults(func=run)
 
 
@@ -135,12 +149,26 @@ def run(args) -> int:
     mission = load_mission(root / MISSION_FILE)
     ddir = root / DESIGNS_DIR
 
-    def fail(line):
+    as_json = bool(getattr(args, "json", False))
+    report = {"designs": str(ddir), "loops": {}, "failures": []}
+
+    def fail(line, loop=None):
         print(f"mgrs-design check: FAIL: {line}", file=sys.stderr)
+        (report["loops"][loop]["failures"] if loop else report["failures"]).append(line)
+
+    def ok(line):
+        print(f"ok {line}", file=sys.stderr if as_json else sys.stdout)
+
+    def finish(status):
+        if as_json:
+            report["status"] = status
+            report["passed"] = status == 0
+            print(json.dumps(report, indent=2))
+        return status
 
     if not any((ddir / f"{loop}.json").exists() for loop in LOOPS):
         fail(f"no designs in {ddir}; run mgrs-design design all")
-        return 1
+        return finish(1)
     status = 0
     manifest = None
     try:
@@ -150,9 +178,11 @@ def run(args) -> int:
         status = 1
     for loop in LOOPS:
         path = ddir / f"{loop}.json"
+        entry = report["loops"][loop] = {"file": str(path), "verdict": "fail", "failures": []}
         if not path.exists() and not path.is_symlink():
             fail(f"{path}: missing: every declared loop ({', '.join(LOOPS)}) needs its design; "
-                 "run mgrs-design design all")
+                 "run mgrs-design design all", loop)
+            entry["verdict"] = "missing"
             status = max(status, 1)
             continue
         try:
@@ -163,21 +193,24 @@ def run(args) -> int:
                 margin_rtol=given("margin_rtol", MARGIN_RTOL_DEFAULT))
         except ArtifactError as exc:
             print(f"mgrs-design check: error: {exc}", file=sys.stderr)
+            entry["verdict"], entry["error"] = "unreadable", str(exc)
             status = 2
             continue
         if fails:
             for line in fails:
-                fail(line)
+                fail(line, loop)
             status = max(status, 1)
         else:
-            print(f"ok {summary}")
+            entry["verdict"], entry["summary"] = "pass", summary
+            ok(summary)
     if getattr(args, "rebuild", False):
         fails = _rebuild_failures(root, LOOPS)
+        report["rebuild"] = "fail" if fails else "pass"
         for line in fails:
             fail(line)
         if fails:
             status = max(status, 1)
         else:
-            print(f"ok rebuild: {ddir} (every loop's JSON, header and {MANIFEST_NAME}) is "
-                  "byte-identical to a fresh synthesis")
-    return status
+            ok(f"rebuild: {ddir} (every loop's JSON, header and {MANIFEST_NAME}) is "
+               "byte-identical to a fresh synthesis")
+    return finish(status)

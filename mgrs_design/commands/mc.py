@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -127,6 +128,17 @@ def run(args) -> int:
     from ..robust.uncertainty import load_uncertainty
 
     _QUIET["on"] = bool(args.json)
+    if args.executor == "local":
+        from ..robust.executors import CHUNK_SIZE, chunk_bounds, worker_count
+
+        jobs = worker_count(args.jobs, args.samples)
+        if jobs < args.jobs:
+            chunks = len(chunk_bounds(args.samples))
+            print(f"mgrs-design mc: note: --jobs {args.jobs} capped to {jobs} worker"
+                  f"{'s' if jobs > 1 else ''} ({args.samples} samples are {chunks} chunk"
+                  f"{'s' if chunks > 1 else ''} of at most {CHUNK_SIZE}; {os.cpu_count()} "
+                  "CPUs)", file=sys.stderr)
+            args.jobs = jobs
     root = find_root(args.root)
     mission_path = root / "weights" / "mission.toml"
     uncertainty = load_uncertainty(mission_path)        # a bad table: InputError, exit 2

@@ -20,7 +20,7 @@ from .box import Samples
 from .family import ClosedLoopFamily
 from .montecarlo import SampleResults, evaluate
 
-__all__ = ["run_chunks", "map_chunks", "chunk_bounds", "single_thread_blas", "start_method",
+__all__ = ["run_chunks", "map_chunks", "chunk_bounds", "worker_count", "single_thread_blas", "start_method",
            "EXECUTORS", "CHUNK_SIZE"]
 
 EXECUTORS = ("local", "dask")
@@ -44,6 +44,15 @@ def single_thread_blas():
 def chunk_bounds(count: int, size: int = CHUNK_SIZE) -> list[tuple[int, int]]:
     """``[(start, stop), ...]`` covering ``range(count)`` in pieces of ``size``."""
     return [(a, min(a + size, count)) for a in range(0, count, size)]
+
+
+def worker_count(jobs: int, count: int, chunk_size: int = CHUNK_SIZE) -> int:
+    """The local worker processes worth starting for ``jobs`` asked: at most one per chunk of
+    ``count`` samples and one per CPU (``os.cpu_count()``); more would only fork idle or
+    time-sliced workers (``--jobs 1000 --samples 20``: one chunk, one worker)."""
+    import os
+
+    return max(1, min(int(jobs), len(chunk_bounds(count, chunk_size)), os.cpu_count() or 1))
 
 
 def _ignore_sigint(parent: int | None = None) -> None:
@@ -209,6 +218,8 @@ def run_chunks(family: ClosedLoopFamily, samples: Samples, *, executor: str = "l
         raise ValueError("scheduler: expected a Dask scheduler address with executor='dask', "
                          "found None")
     bounds = chunk_bounds(len(samples), chunk_size)
+    if executor == "local":
+        jobs = worker_count(jobs, len(samples), chunk_size)
     parts: list[SampleResults | None] = [None] * len(bounds)
     bar = _progress(len(samples)) if progress else contextlib.nullcontext()
     with bar as pbar:
@@ -292,6 +303,8 @@ def map_chunks(fn, shared, count: int, *, executor: str = "local", jobs: int = 1
     if executor not in EXECUTORS:
         raise ValueError(f"executor: expected one of {list(EXECUTORS)}, found {executor!r}")
     bounds = chunk_bounds(count, chunk_size)
+    if executor == "local":
+        jobs = worker_count(jobs, count, chunk_size)
     if executor == "local" and jobs == 1:
         return [_map_chunk(fn, shared, a, b) for (a, b) in bounds]
     if executor == "local":

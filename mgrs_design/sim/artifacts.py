@@ -33,8 +33,8 @@ LOOP_SIZES = {"drag_free": (3, 3), "pitch": (1, 1), "roll_yaw": (2, 2)}
 
 
 def load_controllers(designs_dir: str | Path, mission, *, kind: str = "json",
-                     root: str | Path = ".", build_dir: str | Path | None = None
-                     ) -> dict[str, LoopController]:
+                     root: str | Path = ".", build_dir: str | Path | None = None,
+                     geometry_path: str | Path | None = None) -> dict[str, LoopController]:
     """Read and check the three artifacts; return the controllers the runner drives.
 
     Parameters
@@ -49,6 +49,10 @@ def load_controllers(designs_dir: str | Path, mission, *, kind: str = "json",
         Repository root that ``provenance.input_files`` paths are relative to.
     build_dir : path-like, optional
         Where the C libraries are compiled (``kind="c"``).
+    geometry_path : path-like, optional
+        The thruster file used in place of ``weights/thrusters.toml``; it and the mission's
+        file (``mission.source``) must have the bytes the designs were made from (else the
+        designs are stale for them).
 
     Raises
     ------
@@ -62,7 +66,11 @@ def load_controllers(designs_dir: str | Path, mission, *, kind: str = "json",
     out = {}
     # one verification for every consumer (mc too): manifest and content digests, staleness,
     # the mission's sampling, and each header equal to the one generated from its JSON
-    designs = load_design_set(designs_dir, mission, root)
+    source = Path(getattr(mission, "source", ""))
+    inputs = {"weights/mission.toml": source} if source.is_file() else {}
+    if geometry_path is not None:
+        inputs["weights/thrusters.toml"] = Path(geometry_path)
+    designs = load_design_set(designs_dir, mission, root, inputs=inputs)
     for loop, (ny, nu) in LOOP_SIZES.items():
         path = designs_dir / f"{loop}.json"
         d = designs[loop]
@@ -127,9 +135,10 @@ def run_from_artifacts(mission, *, designs_dir: str | Path = "designs", kind: st
     if noise_scale:
         truth = truth.scaled(noise_scale)
     out = Path(out_dir) / kind
-    ctrls = load_controllers(designs_dir, mission, kind=kind, root=root,
-                             build_dir=out / "build")
+    # the thruster file is read (and a bad one named) before the designs are held to it
     cfg, alloc, geom = _allocator(mission, geometry_path, smoothing)
+    ctrls = load_controllers(designs_dir, mission, kind=kind, root=root,
+                             build_dir=out / "build", geometry_path=geometry_path)
     # the thrusters' scale-factor and misalignment errors: drawn once per seed, own stream
     A_true = true_configuration(geom.positions, geom.plumes, geom.center_of_mass_m, truth,
                                 np.random.default_rng([opt.seed, 1]))
