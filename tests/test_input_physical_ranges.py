@@ -168,3 +168,28 @@ def test_a_key_given_twice_in_a_toml_file_is_named_with_its_line(capsys, root, f
     line = _one_line(capsys, "design", "pitch", "--dry-run", "--root", root)
     assert line == (f"mgrs-design design: error: {path}: line {key_line + 2}: {key}: expected "
                     "each key once in its table, found <the key given twice>")
+
+
+# -- the simulator's truth --------------------------------------------------------------------
+@pytest.mark.parametrize("pattern, value, key, why", [
+    (r"^solar_period_s\s*=.*$", "solar_period_s = 1e300", "[drag] solar_period_s",
+     "a day to a century"),
+    (r"^solar_period_s\s*=.*$", "solar_period_s = 1.0", "[drag] solar_period_s",
+     "a day to a century"),
+    (r"^floor_n_rthz\s*=.*$", "floor_n_rthz = 1e300", "[thruster_noise] floor_n_rthz",
+     "micro-propulsion"),
+    (r"^dipole_direction\s*=.*$", "dipole_direction = [1e300, 1.0, 1.0]",
+     "[magnetic] dipole_direction", "does not overflow"),
+    (r"^areas_m2\s*=.*$", "areas_m2 = [1e300, 0.3, 0.3, 0.3, 0.3, 0.3]", "[panels] areas_m2",
+     "panel area"),
+])
+def test_a_truth_value_outside_its_physical_range_is_refused(capsys, tmp_path, pattern, value,
+                                                             key, why):
+    path = tmp_path / "truth.toml"
+    shutil.copy2(REPO / "weights" / "truth.toml", path)
+    _edit(path, pattern, value)
+    line = _one_line(capsys, "simulate", "--root", REPO, "--truth", path, "--hours", "0.1",
+                     "--no-figures", "--out", tmp_path / "sim")
+    assert line.startswith(f"mgrs-design simulate: error: {path}: {key}: expected ")
+    assert why in line
+    assert not (tmp_path / "sim").exists()

@@ -75,8 +75,8 @@ from .weights import (LOOP_AXES, TWO_PI, ControllerReduction, LoopWeights, Secti
                       weight_response)
 
 __all__ = ["parse_weight", "parse_reduction", "load_weights", "loop_weights_from_data",
-           "FACTOR_RANGE", "CONSTANT_RANGE", "FREQUENCY_RANGE_HZ", "REDUCTION_METHODS", "GAMMA_INCREASE_RANGE",
-           "ORDER_MAX"]
+           "FACTOR_RANGE", "CONSTANT_RANGE", "FREQUENCY_RANGE_HZ", "REDUCTION_METHODS",
+           "GAMMA_INCREASE_RANGE", "ORDER_MAX"]
 
 FACTOR_RANGE = (1e-6, 1e6)
 """Range of a dimensionless gain factor applied to a named level (see the module docstring)."""

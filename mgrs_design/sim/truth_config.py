@@ -89,6 +89,15 @@ def _vec3(t: Table, key: str, **kw):
     return t.vector(key, 3, **kw)
 
 
+_WHY_THRUST_ASD = "a thrust noise in N/rtHz of micro-propulsion (1e-7 in the paper's Table 2)"
+_WHY_CORNER = "a noise corner frequency in Hz, below the 10 Hz loop"
+_WHY_RISE = "the exponent of a 1/f^k rise below the corner, at most f^-3"
+_WHY_OFFSET = "a position in m inside a satellite of about a metre"
+_WHY_FRACTION = "a dimensionless fraction of the mean"
+_WHY_PHASE = "a phase in rad"
+_WHY_RADIATION = "a radiation-pressure force in N on a microsatellite, at most 10 mN"
+
+
 def load_truth(path: str | Path | None = None) -> Truth:
     """Load and validate ``weights/truth.toml`` (or ``path``).
 
@@ -102,36 +111,43 @@ def load_truth(path: str | Path | None = None) -> Truth:
     top = Table(src, "", load_toml(path))
 
     t = top.table("thruster_noise")
-    thr = (t.number("floor_n_rthz", nonnegative=True, max=1e-3),
-           t.number("corner_hz", nonnegative=True, max=10.0),
-           t.number("rise_exponent", min=0.0, max=3.0))
+    thr = (t.number("floor_n_rthz", nonnegative=True, max=1e-3, why=_WHY_THRUST_ASD),
+           t.number("corner_hz", nonnegative=True, max=10.0, why=_WHY_CORNER),
+           t.number("rise_exponent", min=0.0, max=3.0, why=_WHY_RISE))
     t.done()
     t = top.table("thruster_errors")
-    errs = (t.number("scale_factor_sigma", min=0.0, max=0.5),
-            t.number("misalignment_sigma_rad", min=0.0, max=0.5))
+    errs = (t.number("scale_factor_sigma", min=0.0, max=0.5,
+                     why="a relative thrust error (1 sigma), at most 50 %"),
+            t.number("misalignment_sigma_rad", min=0.0, max=0.5,
+                     why="a plume misalignment in rad (1 sigma), at most 30 deg"))
     t.done()
     t = top.table("doss")
-    doss = (t.number("floor_m_rthz", nonnegative=True, max=1e-3),
-            t.number("corner_hz", nonnegative=True, max=10.0),
-            t.number("rise_exponent", min=0.0, max=3.0))
+    doss = (t.number("floor_m_rthz", nonnegative=True, max=1e-3,
+                     why="a displacement-sensor noise in m/rtHz (2e-8 in the paper)"),
+            t.number("corner_hz", nonnegative=True, max=10.0, why=_WHY_CORNER),
+            t.number("rise_exponent", min=0.0, max=3.0, why=_WHY_RISE))
     t.done()
     t = top.table("attitude_sensor")
-    att = t.number("asd_rad_rthz", nonnegative=True, max=1.0)
+    att = t.number("asd_rad_rthz", nonnegative=True, max=1.0,
+                   why="an attitude-sensor noise in rad/rtHz, at most a radian")
     t.done()
     t = top.table("test_mass")
-    tm = (t.number("direct_asd_m_s2_rthz", nonnegative=True, max=1e-3),
-          _vec3(t, "stiffness_s2", min=-1e-3, max=1e-3),
-          _vec3(t, "bias_m_s2", min=-1e-3, max=1e-3),
-          _vec3(t, "r_eq_m", min=-1.0, max=1.0))
+    tm = (t.number("direct_asd_m_s2_rthz", nonnegative=True, max=1e-3,
+                   why="a test-mass acceleration noise in m/s^2/rtHz (4e-13 in the paper)"),
+          _vec3(t, "stiffness_s2", min=-1e-3, max=1e-3, why="a test-mass stiffness in s^-2"),
+          _vec3(t, "bias_m_s2", min=-1e-3, max=1e-3, why="a stiffness bias in m/s^2"),
+          _vec3(t, "r_eq_m", min=-1.0, max=1.0, why=_WHY_OFFSET))
     t.done()
     t = top.table("drag")
-    drag = (t.number("mean_n", nonnegative=True, max=1e-2),
-            t.number("orbital_variation", min=0.0, max=0.9),
-            t.number("second_harmonic", min=0.0, max=0.9),
-            t.number("solar_amplitude", min=0.0, max=0.9),
-            t.number("solar_period_s", positive=True),
-            t.number("solar_phase_rad", min=-10.0, max=10.0),
-            t.number("cross_track_fraction", min=0.0, max=1.0))
+    drag = (t.number("mean_n", nonnegative=True, max=1e-2,
+                     why="a mean drag force in N on a microsatellite, at most 10 mN"),
+            t.number("orbital_variation", min=0.0, max=0.9, why=_WHY_FRACTION),
+            t.number("second_harmonic", min=0.0, max=0.9, why=_WHY_FRACTION),
+            t.number("solar_amplitude", min=0.0, max=0.9, why=_WHY_FRACTION),
+            t.number("solar_period_s", min=86400.0, max=3.2e9,
+                     why="a solar-activity period in s, a day to a century (27 days here)"),
+            t.number("solar_phase_rad", min=-10.0, max=10.0, why=_WHY_PHASE),
+            t.number("cross_track_fraction", min=0.0, max=1.0, why=_WHY_FRACTION))
     t.done()
     if drag[1] + drag[2] >= 1.0:
         raise t.fail("second_harmonic", f"orbital_variation + second_harmonic < 1 (positive "
@@ -141,20 +157,27 @@ def load_truth(path: str | Path | None = None) -> Truth:
     season = t.raw("eclipse_season", None)
     if not isinstance(season, bool):
         raise t.fail("eclipse_season", "true or false", season)
-    rad = (t.number("srp_n", min=-1e-2, max=1e-2), t.number("erp_radial_n", min=0.0, max=1e-2),
-           season, t.number("eclipse_fraction", min=0.0, max=0.5),
-           t.number("penumbra_s", nonnegative=True, max=3600.0),
-           t.number("eclipse_centre_rad", min=-10.0, max=10.0))
+    rad = (t.number("srp_n", min=-1e-2, max=1e-2, why=_WHY_RADIATION),
+           t.number("erp_radial_n", min=0.0, max=1e-2, why=_WHY_RADIATION),
+           season, t.number("eclipse_fraction", min=0.0, max=0.5,
+                            why="the eclipsed fraction of an orbit, at most half"),
+           t.number("penumbra_s", nonnegative=True, max=3600.0,
+                    why="a penumbra duration in s, at most an hour"),
+           t.number("eclipse_centre_rad", min=-10.0, max=10.0, why=_WHY_PHASE))
     t.done()
     t = top.table("magnetic")
-    mag = (t.number("torque_max_nm", nonnegative=True, max=1e-2), _vec3(t, "dipole_direction"))
+    mag = (t.number("torque_max_nm", nonnegative=True, max=1e-2,
+                    why="a magnetic torque in N m on a microsatellite, at most 10 mN m"),
+           _vec3(t, "dipole_direction", min=-1e6, max=1e6,
+                 why="a direction (normalized on load) whose norm does not overflow"))
     t.done()
     if not np.linalg.norm(mag[1]) > 0:
         raise t.fail("dipole_direction", "a non-zero vector", list(mag[1]))
     t = top.table("panels")
-    normals, areas, cents = (_matrix3(t, "normals"), np.array(t.vector("areas_m2",
-                                                                       nonnegative=True)),
-                             _matrix3(t, "centroids_m"))
+    normals, areas, cents = (_matrix3(t, "normals", 1e6, "a direction (normalized on load)"),
+                             np.array(t.vector("areas_m2", nonnegative=True, max=100.0,
+                                               why="a panel area in m^2 of a microsatellite")),
+                             _matrix3(t, "centroids_m", 10.0, _WHY_OFFSET))
     t.done()
     if not (len(normals) == len(areas) == len(cents) >= 1):
         raise t.fail("areas_m2", f"one area per normal and centroid ({len(normals)})",
@@ -167,11 +190,12 @@ def load_truth(path: str | Path | None = None) -> Truth:
                  cents, source=src)
 
 
-def _matrix3(t: Table, key: str) -> np.ndarray:
+def _matrix3(t: Table, key: str, bound: float, why: str) -> np.ndarray:
     value = t.raw(key, None)
     if (not isinstance(value, list) or not value or any(
             not isinstance(r, list) or len(r) != 3 or any(
                 isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v)
-                for v in r) for r in value)):
-        raise t.fail(key, "a list of [x, y, z] rows of finite numbers", value)
+                or abs(v) > bound for v in r) for r in value)):
+        raise t.fail(key, f"a list of [x, y, z] rows of finite numbers in [-{bound:g}, "
+                     f"{bound:g}] ({why})", value)
     return np.array(value, dtype=float)
