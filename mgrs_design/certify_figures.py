@@ -126,8 +126,11 @@ class _Lines:
     def add(self, key: str, text: str) -> None:
         self.lines.append(f"{self.name}: {key}: {text}")
 
-    def value(self, key: str, stored, fresh, *, atol: float = 0.0) -> None:
-        """``stored`` must equal the recomputed ``fresh`` within ``rtol`` (relative) + ``atol``."""
+    def value(self, key: str, stored, fresh, *, atol: float = 0.0,
+              rtol: float | None = None) -> None:
+        """``stored`` must equal the recomputed ``fresh`` within ``rtol`` (relative; default
+        this design's) + ``atol``."""
+        rtol = self.rtol if rtol is None else rtol
         if fresh is None or stored is None:
             if stored is not fresh:
                 self.add(key, f"stored {stored!r}, recomputed {fresh!r}")
@@ -136,7 +139,7 @@ class _Lines:
             self.add(key, f"expected a number (recomputed {fresh!r}), found {stored!r}")
             return
         err = abs(float(stored) - float(fresh))
-        tol = self.rtol * max(abs(float(stored)), abs(float(fresh))) + atol
+        tol = rtol * max(abs(float(stored)), abs(float(fresh))) + atol
         if not err <= tol:
             self.add(key, f"stored {stored!r} disagrees with the value recomputed from the "
                      f"file's matrices, {fresh!r} (differs by {err:.3g} > {tol:.3g})")
@@ -176,19 +179,24 @@ def _discrete_sigma_at(A, B, C, D, dt: float) -> Callable[[float], float]:
 
 def _radius_tolerance(A: np.ndarray, rho: float, rtol: float) -> float:
     """Absolute tolerance of a recomputed spectral radius: the first-order perturbation bound
-    ``eps ||A||_2 kappa(lambda)`` of the largest-modulus eigenvalue (``kappa = 1 / |y^H x|``
-    with unit left and right eigenvectors; Golub & Van Loan, *Matrix Computations*, 4th ed.,
-    Sec. 7.2.2) times 64 for the backward error of another LAPACK path, plus ``rtol`` of the
-    distance ``1 - rho`` to the stability boundary (the figure that matters)."""
+    ``eps ||B||_2 kappa(lambda)`` of the largest-modulus eigenvalue of ``B``, ``A`` balanced by
+    a diagonal similarity (powers of 2, the eigenvalues unchanged; LAPACK's eigensolver
+    balances too, and its backward error is relative to ``||B||``), ``kappa = ||x|| ||y|| /
+    |y^H x|`` with ``x``, ``y`` its right and left eigenvectors (Golub & Van Loan, *Matrix
+    Computations*, 4th ed., Sec. 7.2.2), times 64 for the backward error of another LAPACK
+    path, plus ``rtol`` of the distance ``1 - rho`` to the stability boundary. On the
+    committed set: 3.2e-10 (drag-free, kappa 6.9e3), 7.0e-13 (pitch), 7.6e-13 (roll/yaw), plus
+    about 1e-11 from the second term."""
     import scipy.linalg as sla
 
     if A.shape[0] == 0:
         return rtol
-    lam, yl, xr = sla.eig(A, left=True, right=True)
+    B, _ = sla.matrix_balance(A, permute=False)
+    lam, yl, xr = sla.eig(B, left=True, right=True)
     i = int(np.argmax(np.abs(lam)))
     x, y = xr[:, i], yl[:, i]
     kappa = np.linalg.norm(x) * np.linalg.norm(y) / max(abs(np.vdot(y, x)), 1e-300)
-    return 64 * _EPS * float(np.linalg.norm(A, 2)) * float(kappa) + rtol * abs(1.0 - rho)
+    return 64 * _EPS * float(np.linalg.norm(B, 2)) * float(kappa) + rtol * abs(1.0 - rho)
 
 
 def version_failure(design) -> str | None:
@@ -252,7 +260,7 @@ def _discrete(out: _Lines, m: dict, disc: dict, loop_d: tuple) -> None:
     A, B, C, D, dt = loop_d
     rho = float(disc["discrete_spectral_radius"])
     out.value("metrics.discrete_spectral_radius", m.get("discrete_spectral_radius"), rho,
-              atol=_radius_tolerance(A, rho, out.rtol))
+              atol=_radius_tolerance(A, rho, out.rtol), rtol=0.0)
     if not disc["discrete_stable"]:
         return
     out.value("metrics.discrete_gamma_sweep", m.get("discrete_gamma_sweep"),

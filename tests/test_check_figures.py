@@ -236,3 +236,14 @@ def test_check_json_reports_an_unreadable_design_with_status_2(root, capsys):
     assert rc == 2 and doc["status"] == 2
     assert doc["loops"]["pitch"]["verdict"] == "unreadable"
     assert "gamma: expected each key once" in doc["loops"]["pitch"]["error"]
+
+
+def test_a_spectral_radius_edited_below_its_conditioning_bound_passes_and_above_fails(root):
+    # the tolerance is the eigenvalue's perturbation bound plus 1e-6 of the distance to 1:
+    # an edit of 1e-13 (rounding of another LAPACK path) passes, one of 1e-9 does not
+    doc = json.loads((root / "designs" / "pitch.json").read_text())
+    rho = doc["metrics"]["discrete_spectral_radius"]
+    _edit(root, _set("discrete_spectral_radius", rho - 1e-13))
+    assert [x for x in _fails(root) if "discrete_spectral_radius" in x] == []
+    _edit(root, _set("discrete_spectral_radius", rho - 1e-9))
+    assert any("metrics.discrete_spectral_radius:" in x for x in _fails(root))
