@@ -13,8 +13,8 @@ recomputed). Nothing stored is trusted:
 * **frequencies of a peak** (``peak_frequency_hz``, ``peak_s_hz``, ``rate_peak_hz``,
   ``in_band_frequency_hz``, ...) are ill-posed as numbers (a plateau peak is attained over a
   whole interval, and another BLAS may land anywhere on it), so they are checked by value: the
-  gain of the stored row or system *at the stored frequency* must equal the recomputed peak
-  within ``figure_rtol``;
+  gain of the stored row or system *at the stored frequency* must attain the recomputed peak
+  within ``figure_rtol`` (at least ``(1 - figure_rtol)`` times it);
 * **counts and flags** must match what they summarize (``controller_states`` and
   ``plant_states`` the matrix shapes, ``stable`` and ``discrete_stable`` the recomputed
   eigenvalues, ``norm_solver`` the recomputation's solver);
@@ -150,14 +150,16 @@ class _Lines:
 
     def at_peak(self, key: str, freq, peak: float, gain: Callable[[float], float],
                 what: str) -> None:
-        """The stored frequency ``freq`` of a peak, checked by value: ``gain(freq)`` must equal
-        the recomputed ``peak`` within ``rtol``."""
+        """The stored frequency ``freq`` of a peak, checked by value: ``gain(freq)`` must attain
+        the recomputed ``peak`` within ``rtol`` (at least ``(1 - rtol) peak``)."""
         if freq is None or not _number(freq) or not math.isfinite(float(freq)) or freq < 0:
             self.add(key, f"expected the frequency (Hz) where {what} peaks at {peak!r}, found "
                      f"{freq!r}")
             return
         g = float(gain(float(freq)))
-        if not abs(g - peak) <= self.rtol * abs(peak):
+        # one-sided: a gain above the peak there says the peak's value is low, which its own
+        # recomputation (and the second norm method) reports
+        if not g >= peak * (1.0 - self.rtol):
             self.add(key, f"expected a frequency where {what} attains its recomputed peak "
                      f"{peak!r} (within {self.rtol:g}), found {freq!r} Hz where it is {g!r}")
 

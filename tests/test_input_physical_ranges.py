@@ -130,6 +130,7 @@ def test_a_drag_free_loop_sampled_at_1_hz_with_a_band_below_it_designs_without_a
 # -- weight files ---------------------------------------------------------------------------
 @pytest.mark.parametrize("pattern, value, key", [
     (r"^poles_hz = \[2\.9e-5\]", "poles_hz = [1e-300]", "[w_d.x] poles_hz"),
+    (r"^poles_hz = \[2\.9e-5\]", "poles_hz = [1e-9]", "[w_d.x] poles_hz"),   # else an A1
     (r"^zeros_hz = \[0\.01\]", "zeros_hz = [1e300]", "[w_d.x] zeros_hz"),
     (r"^at_hz = 0\.1", "at_hz = 1e-300", "[w_d.x] at_hz"),
     (r"^frequency_hz = 1\.708e-4", "frequency_hz = 1e-300", "[w_d.x.resonance[0]] frequency_hz"),

@@ -41,7 +41,7 @@ open right half-plane. Magnitudes are held to physical ranges:
   in [1e-6, 1e6] (:data:`FACTOR_RANGE`): a weight restates a physical spectrum within a few
   decades; six decades away from it means a wrong level or a unit slip;
 * every frequency (corners, ``at_hz``, ``crossover_hz``, a resonance's ``frequency_hz``) lies
-  in [1e-9, 1e5] Hz (:data:`FREQUENCY_RANGE_HZ`), and a resonance's ``peak`` in [1e-6, 1e6]
+  in [1e-8, 1e5] Hz (:data:`FREQUENCY_RANGE_HZ`), and a resonance's ``peak`` in [1e-6, 1e6]
   (:data:`FACTOR_RANGE`);
 * every resolved constant (``gain`` alone, ``gain x level``, ``dc`` and ``hf`` of a makeweight)
   lies in [1e-20, 1e20] (:data:`CONSTANT_RANGE`), SI units: this mission's levels span 4e-13
@@ -94,14 +94,17 @@ GAMMA_INCREASE_RANGE = (0.0, 1.0)
 ORDER_MAX = 10000
 """Largest ``[reduction] order`` accepted (a bound far above any generalized plant's order)."""
 
-FREQUENCY_RANGE_HZ = (1e-9, 1e5)
+FREQUENCY_RANGE_HZ = (1e-8, 1e5)
 """Range of every frequency of a weight (corners, ``at_hz``, ``crossover_hz``, a resonance's
-``frequency_hz``), in Hz: 1e-9 Hz is a period of 30 years, five decades below the orbital
+``frequency_hz``), in Hz: 1e-8 Hz is a period of 3 years, four decades below the orbital
 frequency (1.7e-4 Hz); 1e5 Hz is a decade above the largest sampling rate a mission accepts.
-Outside it the weight's realization under- or overflows (a pole at 1e-300 Hz)."""
+Below it a pole is an integrator to the synthesis (measured: a ``w_d`` pole of the pitch loop
+at 1e-9 Hz, -6.3e-9 rad/s, fails assumption A1 as a mode on the imaginary axis, in a message
+that cannot name the weight file); far outside it the weight's realization under- or
+overflows (a pole at 1e-300 Hz)."""
 
 _WHY_FACTOR = "a dimensionless factor on a physical level"
-_WHY_FREQUENCY = ("a frequency in Hz, from a period of 30 years to a decade above the largest "
+_WHY_FREQUENCY = ("a frequency in Hz, from a period of 3 years to a decade above the largest "
                   "sampling rate")
 _WHY_PEAK = "a resonance's magnitude ratio, dimensionless; < 1 a notch"
 _WHY_CONSTANT = "an SI weight constant; this mission's levels span 4e-13 to 2.5e12"
