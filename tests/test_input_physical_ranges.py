@@ -194,3 +194,14 @@ def test_a_truth_value_outside_its_physical_range_is_refused(capsys, tmp_path, p
     assert line.startswith(f"mgrs-design simulate: error: {path}: {key}: expected ")
     assert why in line
     assert not (tmp_path / "sim").exists()
+
+
+@pytest.mark.parametrize("command", [("check",), ("simulate", "--hours", "0.1", "--no-figures"),
+                                     ("plant", "drag-free")])
+def test_every_command_refuses_a_band_its_loops_cannot_resolve(capsys, root, command):
+    path = root / "weights" / "mission.toml"
+    _edit(path, r"^band_hz\s*=.*$", "band_hz = [0.01, 100.0]")
+    extra = ("--out", root / "sim") if command[0] == "simulate" else ()
+    line = _one_line(capsys, *command, "--root", root, *extra)
+    assert f"{path}: [requirements] band_hz: expected a band below 2.5 Hz" in line
+    assert not (root / "sim").exists()
