@@ -21,8 +21,9 @@ recomputed). Nothing stored is trusted:
 * **figures of the full-order synthesis** (``gamma_engine``, ``gamma_lower``,
   ``gamma_upper``, ``gamma_full_order``, ``controller_states_full``, ``metrics.reduction``)
   cannot be recomputed from the file, which holds only the exported controller; ``check`` holds
-  them to what they must satisfy (the bracket is ordered; no controller beats the bracket's
-  lower end, so ``gamma`` and ``gamma_full_order`` are not below it; the reduction rule
+  them to what they must satisfy (the bracket is ordered; the engine's level is its feasible
+  level backed off upwards, so not below the bracket's upper end; no controller beats the
+  bracket's lower end, so ``gamma`` and ``gamma_full_order`` are not below it; the reduction rule
   ``gamma <= (1 + gamma_increase_max) gamma_full_order``; the balanced-truncation error bound
   ``2 sum`` of the truncated Hankel singular values; orders against the state counts), and
   ``check --rebuild`` re-synthesizes them and compares the bytes;
@@ -225,6 +226,11 @@ def _structure(out: _Lines, design, m: dict, gamma: float, gamma_rtol: float) ->
     if lo is not None and hi is not None and not (_number(lo) and _number(hi) and lo <= hi):
         out.add("metrics.gamma_lower", f"expected the lower end of the engine's bracket, at "
                 f"most gamma_upper = {hi!r}, found {lo!r}")
+    eng = m.get("gamma_engine")
+    if _number(hi) and not (_number(eng) and eng >= hi * (1.0 - gamma_rtol)):
+        out.add("metrics.gamma_engine", f"expected the level the engine evaluated its "
+                f"controller at, (1 + backoff) times its feasible level, not below gamma_upper "
+                f"= {hi!r}, found {eng!r}")
     if not _number(full) or not 0.0 < full < math.inf:
         out.add("metrics.gamma_full_order", f"expected a positive norm, found {full!r}")
         return

@@ -132,6 +132,8 @@ EDITS = {
     "gamma_full_order breaking the reduction rule": (
         _scale("gamma_full_order", 0.995), "metrics.gamma_full_order"),
     "gamma_lower above gamma_upper": (_scale("gamma_lower", 1.01), "metrics.gamma_lower"),
+    "gamma_engine below the engine's feasible level": (_scale("gamma_engine", 0.99),
+                                                       "metrics.gamma_engine"),
     "controller_states_full": (_set("controller_states_full", 12),
                                "metrics.reduction.order_full"),
     "version": (_set("version", "0.0.9", where="provenance"), "provenance.version"),
