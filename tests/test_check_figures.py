@@ -249,3 +249,29 @@ def test_a_spectral_radius_edited_below_its_conditioning_bound_passes_and_above_
     assert [x for x in _fails(root) if "discrete_spectral_radius" in x] == []
     _edit(root, _set("discrete_spectral_radius", rho - 1e-9))
     assert any("metrics.discrete_spectral_radius:" in x for x in _fails(root))
+
+
+@pytest.mark.parametrize("loop, case", [
+    ("drag_free", "rate_norm on a loop without N_rate"),
+    ("drag_free", "out_of_band_peak_hz with the peak in the band"),
+    ("drag_free", "s_bandwidth_hz"),
+    ("roll_yaw", "controller_states"),
+    ("roll_yaw", "peak_t_hz"),
+])
+def test_the_other_loops_refuse_an_edited_figure_too(root, loop, case):
+    edit, key = {
+        "rate_norm on a loop without N_rate": (_set("rate_norm", 1e-6), "metrics.rate_norm"),
+        "out_of_band_peak_hz with the peak in the band": (_set("out_of_band_peak_hz", 0.5),
+                                                          "metrics.out_of_band_peak_hz"),
+        "s_bandwidth_hz": (_scale("s_bandwidth_hz", 1.0001), "metrics.s_bandwidth_hz"),
+        "controller_states": (_set("controller_states", 24), "metrics.controller_states"),
+        "peak_t_hz": (_scale("peak_t_hz", 3.0), "metrics.peak_t_hz"),
+    }[case]
+    path = _edit(root, edit, loop)
+    fails = _fails(root, loop)
+    assert any(line.startswith(f"{path}: {key}:") for line in fails), fails
+
+
+@pytest.mark.parametrize("loop", ["drag_free", "roll_yaw"])
+def test_the_other_unedited_loops_pass_every_figure_check(root, loop):
+    assert _fails(root, loop) == []
