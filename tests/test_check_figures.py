@@ -275,3 +275,12 @@ def test_the_other_loops_refuse_an_edited_figure_too(root, loop, case):
 @pytest.mark.parametrize("loop", ["drag_free", "roll_yaw"])
 def test_the_other_unedited_loops_pass_every_figure_check(root, loop):
     assert _fails(root, loop) == []
+
+
+def test_figure_rtol_loosens_the_figure_comparison_on_the_command_line(root, capsys):
+    path = _edit(root, _scale("s_bandwidth_hz", 1.0001))
+    assert main(["check", "--root", str(root)]) == 1
+    assert any(f"{path}: metrics.s_bandwidth_hz:" in e
+               for e in without_progress(capsys.readouterr().err))
+    assert main(["check", "--root", str(root), "--figure-rtol", "1e-3"]) == 0
+    capsys.readouterr()

@@ -99,6 +99,9 @@ def register(subparsers) -> None:
     p.add_argument("--margin-rtol", type=relative_tolerance, default=None,
                    help="relative agreement of stored and recomputed margins (default "
                         "mgrs_design.certify.MARGIN_RTOL_DEFAULT, 1e-6)")
+    p.add_argument("--figure-rtol", type=relative_tolerance, default=None,
+                   help="relative agreement of every other stored figure and its recomputation "
+                        "(default mgrs_design.certify_figures.FIGURE_RTOL_DEFAULT, 1e-6)")
     p.add_argument("--rebuild", action="store_true",
                    help="also re-synthesize every loop in memory and compare bytes with the files")
     p.add_argument("--json", action="store_true",
@@ -136,8 +139,8 @@ def run(args) -> int:
     from ..artifact.io import LOOPS
     from ..artifact.outputset import MANIFEST_NAME, load_manifest
     from ..design import DESIGNS_DIR, MISSION_FILE
-    from ..certify import (GAMMA_RTOL_DEFAULT, MARGIN_RTOL_DEFAULT, NORM_CROSS_RTOL_DEFAULT,
-                           check_design)
+    from ..certify import (FIGURE_RTOL_DEFAULT, GAMMA_RTOL_DEFAULT, MARGIN_RTOL_DEFAULT,
+                           NORM_CROSS_RTOL_DEFAULT, check_design)
     from ..mission import load_mission
     from ..project import find_root
 
@@ -190,7 +193,8 @@ def run(args) -> int:
                 path, root, mission, gamma_rtol=given("gamma_rtol", GAMMA_RTOL_DEFAULT),
                 manifest=manifest,
                 norm_cross_rtol=given("norm_rtol", NORM_CROSS_RTOL_DEFAULT),
-                margin_rtol=given("margin_rtol", MARGIN_RTOL_DEFAULT))
+                margin_rtol=given("margin_rtol", MARGIN_RTOL_DEFAULT),
+                figure_rtol=given("figure_rtol", FIGURE_RTOL_DEFAULT))
         except ArtifactError as exc:
             print(f"mgrs-design check: error: {exc}", file=sys.stderr)
             entry["verdict"], entry["error"] = "unreadable", str(exc)
