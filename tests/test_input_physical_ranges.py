@@ -205,3 +205,26 @@ def test_every_command_refuses_a_band_its_loops_cannot_resolve(capsys, root, com
     line = _one_line(capsys, *command, "--root", root, *extra)
     assert f"{path}: [requirements] band_hz: expected a band below 2.5 Hz" in line
     assert not (root / "sim").exists()
+
+
+# -- the thruster layout ----------------------------------------------------------------------
+@pytest.mark.parametrize("pattern, value, key, expected", [
+    (r"^position_m = \[0\.335, 0\.286, 0\.275\]", "position_m = [1e300, 0.286, 0.275]",
+     "[clusters.A] position_m", "a number in [-10, 10]"),
+    (r"^size_m\s*=.*$", "size_m = [1e300, 0.572, 0.550]", "[body] size_m",
+     "a number <= 10"),
+])
+def test_a_thruster_layout_value_outside_its_range_is_refused(capsys, root, pattern, value,
+                                                              key, expected):
+    path = root / "weights" / "thrusters.toml"
+    _edit(path, pattern, value)
+    line = _one_line(capsys, "design", "pitch", "--dry-run", "--root", root)
+    assert line.startswith(f"mgrs-design design: error: {path}: {key}: expected {expected}")
+    assert "microsatellite body" in line
+
+
+def test_a_plume_direction_whose_norm_overflows_is_refused(capsys, root):
+    path = root / "weights" / "thrusters.toml"
+    _edit(path, r"^    \[1\.0, 0\.0, 0\.0\],", "    [1e300, 0.0, 0.0],")
+    line = _one_line(capsys, "design", "pitch", "--dry-run", "--root", root)
+    assert f"{path}: [clusters.A] plume_directions[0]: expected a finite direction" in line

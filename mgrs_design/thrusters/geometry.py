@@ -35,6 +35,10 @@ THRUSTERS_PER_CLUSTER = 3
 CLUSTER_COUNT = 3
 """App. 11.2: three clusters."""
 
+_SIZE_MAX_M = 10.0
+_WHY_SIZE = ("a length or position in m of a microsatellite body (0.67 x 0.57 x 0.55 m "
+             "here), at most 10 m")
+
 
 def default_geometry_path() -> Path:
     """``weights/thrusters.toml`` of the current working tree."""
@@ -293,8 +297,9 @@ def load_geometry(path: str | Path | None = None, *,
     top = Table(src, "", load_toml(path))
 
     body = top.table("body")
-    size = body.vector("size_m", 3, positive=True)
-    com = body.vector("center_of_mass_m", 3) if "center_of_mass_m" in body.data else (0.0, 0.0, 0.0)
+    size = body.vector("size_m", 3, positive=True, max=_SIZE_MAX_M, why=_WHY_SIZE)
+    com = (body.vector("center_of_mass_m", 3, min=-_SIZE_MAX_M, max=_SIZE_MAX_M, why=_WHY_SIZE)
+           if "center_of_mass_m" in body.data else (0.0, 0.0, 0.0))
     body.done()
     half = 0.5 * np.asarray(size)
     if surface_distance(com, half) >= 0.0:
@@ -308,7 +313,7 @@ def load_geometry(path: str | Path | None = None, *,
     tol = surface_rtol * float(half.min())
     for name in names:
         t = clusters_t.table(name)
-        pos = t.vector("position_m", 3)
+        pos = t.vector("position_m", 3, min=-_SIZE_MAX_M, max=_SIZE_MAX_M, why=_WHY_SIZE)
         dist = surface_distance(pos, half)
         if dist < -tol:
             raise t.fail("position_m", f"a point on the body surface (|x|, |y|, |z| reaching "
@@ -330,8 +335,9 @@ def load_geometry(path: str | Path | None = None, *,
             if not ok:
                 raise t.fail(f"{key}[{i}]", "a list of 3 numbers", d)
             v = np.asarray(d, dtype=float)
-            if not np.all(np.isfinite(v)):
-                raise t.fail(f"{key}[{i}]", "a finite direction", d)
+            if not np.all(np.isfinite(v)) or np.max(np.abs(v)) > 1e6:
+                raise t.fail(f"{key}[{i}]", "a finite direction, entries in [-1e6, 1e6] (it is "
+                             "normalized; its norm must not overflow)", d)
             if not np.linalg.norm(v) > 0.0:
                 raise t.fail(f"{key}[{i}]", "a non-zero direction", d)
             # A coordinate is on its face within the same tolerance as the position.
