@@ -228,3 +228,13 @@ def test_a_plume_direction_whose_norm_overflows_is_refused(capsys, root):
     _edit(path, r"^    \[1\.0, 0\.0, 0\.0\],", "    [1e300, 0.0, 0.0],")
     line = _one_line(capsys, "design", "pitch", "--dry-run", "--root", root)
     assert f"{path}: [clusters.A] plume_directions[0]: expected a finite direction" in line
+
+
+def test_an_uncertainty_value_outside_its_range_is_refused_with_its_reason(capsys, root):
+    path = root / "weights" / "mission.toml"
+    _edit(path, r"^inertia_product_kg_m2\s*=.*$", "inertia_product_kg_m2 = 1e300")
+    line = _one_line(capsys, "mc", "--loop", "pitch", "--samples", "2", "--root", root,
+                     "--out", root / "mc")
+    assert line.startswith(f"mgrs-design mc: error: {path}: [uncertainty.attitude] "
+                           "inertia_product_kg_m2: expected a number <= 10000 (a product of "
+                           "inertia in kg m^2")

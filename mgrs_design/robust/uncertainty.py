@@ -63,9 +63,17 @@ class Uncertainty:
     attitude: AttitudeUncertainty
 
 
+_WHY_SCALE = "a dimensionless factor on the nominal value"
+_WHY_TIME = "a time in s, at most 10 s"
+_WHY = {"thruster_scale": _WHY_SCALE, "doss_noise_scale": _WHY_SCALE,
+        "thruster_noise_scale": _WHY_SCALE, "inertia_scale": _WHY_SCALE,
+        "torque_arm_scale": _WHY_SCALE, "thruster_time_constant_s": _WHY_TIME,
+        "actuation_delay_s": _WHY_TIME, "sensing_delay_s": _WHY_TIME}
+
+
 def _range(t: Table, key: str, *, positive: bool = False, max: float | None = None
            ) -> tuple[float, float]:
-    lo, hi = t.vector(key, 2, positive=positive, max=max)
+    lo, hi = t.vector(key, 2, positive=positive, max=max, why=_WHY.get(key))
     if not lo <= hi:
         raise t.fail(key, "[low, high] with low <= high", [lo, hi])
     return float(lo), float(hi)
@@ -94,12 +102,14 @@ def load_uncertainty(path: str | Path) -> Uncertainty:
 
     t = u.table("drag_free")
     df = DragFreeUncertainty(
-        omega_deviation_rad_s=t.number("omega_deviation_rad_s", nonnegative=True, max=1.0),
-        omega_dot_rad_s2=t.number("omega_dot_rad_s2", nonnegative=True, max=1.0),
+        omega_deviation_rad_s=t.number("omega_deviation_rad_s", nonnegative=True, max=1.0,
+                                       why="a body-rate deviation in rad/s"),
+        omega_dot_rad_s2=t.number("omega_dot_rad_s2", nonnegative=True, max=1.0,
+                                  why="an angular acceleration in rad/s^2"),
         stiffness_s2=tuple(_range(t, f"stiffness_{a}_s2") for a in AXES),
         thruster_scale=_range(t, "thruster_scale", positive=True, max=10.0),
         thruster_misalignment_rad=t.number("thruster_misalignment_rad", nonnegative=True,
-                                           max=0.5),
+                                           max=0.5, why="a small rotation in rad, < 30 deg"),
         thruster_time_constant_s=_range(t, "thruster_time_constant_s", positive=True, max=10.0),
         actuation_delay_s=_range(t, "actuation_delay_s", positive=True, max=10.0),
         sensing_delay_s=_range(t, "sensing_delay_s", positive=True, max=10.0),
@@ -114,7 +124,9 @@ def load_uncertainty(path: str | Path) -> Uncertainty:
     t = u.table("attitude")
     att = AttitudeUncertainty(
         inertia_scale=_range(t, "inertia_scale", positive=True, max=100.0),
-        inertia_product_kg_m2=t.number("inertia_product_kg_m2", nonnegative=True),
+        inertia_product_kg_m2=t.number("inertia_product_kg_m2", nonnegative=True, max=1e4,
+                                       why="a product of inertia in kg m^2, at most the "
+                                       "largest principal moment [inertia] accepts"),
         torque_arm_scale=_range(t, "torque_arm_scale", positive=True, max=10.0),
         thruster_scale=_range(t, "thruster_scale", positive=True, max=10.0),
         thruster_time_constant_s=_range(t, "thruster_time_constant_s", positive=True, max=10.0),
