@@ -136,6 +136,7 @@ def test_a_drag_free_loop_sampled_at_1_hz_with_a_band_below_it_designs_without_a
     (r"^frequency_hz = 1\.708e-4", "frequency_hz = 1e-300", "[w_d.x.resonance[0]] frequency_hz"),
     (r"^peak = 42\.0", "peak = 1e300", "[w_d.x.resonance[0]] peak"),
     (r"^peak = 42\.0", "peak = 1e-300", "[w_d.x.resonance[0]] peak"),
+    (r"^welch_segment_s\s*=.*$", "welch_segment_s = 1e300", "welch_segment_s"),
 ])
 def test_a_weight_value_outside_its_range_names_the_file_and_the_key(capsys, root, pattern,
                                                                      value, key):

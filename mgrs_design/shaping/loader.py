@@ -204,7 +204,8 @@ def parse_weight(t: Table, levels: Mapping[str, float], *,
         rt = Table(t.source, f"{t.name}.resonance[{i}]", r)
         fn = rt.number("frequency_hz", min=FREQUENCY_RANGE_HZ[0], max=FREQUENCY_RANGE_HZ[1],
                        why=_WHY_FREQUENCY)
-        zeta = rt.number("damping", positive=True, max=10.0)
+        zeta = rt.number("damping", positive=True, max=10.0,
+                         why="a damping ratio, > 0 (a stable weight), at most 10")
         peak = rt.number("peak", min=FACTOR_RANGE[0], max=FACTOR_RANGE[1], why=_WHY_PEAK)
         rt.done()
         sections.append(Section("resonance", (TWO_PI * fn, zeta, peak)))
@@ -386,7 +387,9 @@ def loop_weights_from_data(data: Mapping, source: str, mission, row_norms: Seque
     name = top.string("loop", choices=tuple(LOOP_AXES))
     if loop is not None and name != loop:
         raise top.fail("loop", f"{loop!r} (this file is read for the {loop} loop)", name)
-    seg = (top.number("welch_segment_s", positive=True) if "welch_segment_s" in top.data
+    seg = (top.number("welch_segment_s", min=1.0, max=1e8,
+                      why="a Welch segment in s, a second to three years (4 h here)")
+           if "welch_segment_s" in top.data
            else top.raw("welch_segment_s"))
     levels = named_levels(mission, row_norms, welch_segment_s=seg)
     orbital_hz = mission.n / TWO_PI
