@@ -292,6 +292,43 @@ def _inputs(design, root: Path):
                                  loop=design.loop)
 
 
+PLANT_RTOL = 1e-9
+"""Agreement of a stored generalized plant with the one built again from the design's inputs,
+relative to the largest entry of each rebuilt matrix (``A``, ``B``, ``C``, ``D`` apart: their
+SI scales differ by many decades): the continuous plant is
+arithmetic on the input values and comes back bit for bit; the discrete one goes through a
+matrix exponential (zero-order hold), whose last digits may follow the BLAS."""
+
+
+def _plants(out: _Lines, design, mission, weights) -> None:
+    """``generalized_plant`` and ``generalized_plant_discrete`` against the ones built again
+    from the design's inputs (:func:`mgrs_design.interconnect.partitioned_plant`, eq. 22 / 28,
+    and :func:`~mgrs_design.interconnect.generalized_plant_discrete`)."""
+    from .interconnect import generalized_plant_discrete, partitioned_plant
+
+    fresh = {"generalized_plant": partitioned_plant(design.loop, mission, weights,
+                                                    delay=True).to_statespace(),
+             "generalized_plant_discrete": generalized_plant_discrete(
+                 design.loop, mission, weights, float(design.dt))}
+    for key, stored in (("generalized_plant", design.P),
+                        ("generalized_plant_discrete", design.P_discrete)):
+        ref = [np.asarray(getattr(fresh[key], k), dtype=float) for k in "ABCD"]
+        got = [np.asarray(getattr(stored, k), dtype=float) for k in "ABCD"]
+        for k, a, b in zip("ABCD", got, ref):
+            scale = float(np.max(np.abs(b), initial=0.0))
+            if a.shape != b.shape:
+                out.add(f"{key}.{k}", f"expected shape {b.shape} of the plant built from the "
+                        f"design's inputs, found {a.shape}")
+                break
+            err = float(np.max(np.abs(a - b), initial=0.0))
+            if err > PLANT_RTOL * scale:
+                i = np.unravel_index(int(np.argmax(np.abs(a - b))), a.shape)
+                out.add(f"{key}.{k}{list(map(int, i))}", f"expected {b[i]!r} (the plant built "
+                        f"from the design's inputs), found {a[i]!r}; differs by {err:.3g} > "
+                        f"{PLANT_RTOL:g} x {scale:.3g}")
+                break
+
+
 def _loop(out: _Lines, design, m: dict, root: Path, CL, gamma: float) -> None:
     """The figures made from the file's controller and the design's (current) inputs."""
     from .analysis import sensitivities
@@ -301,6 +338,7 @@ def _loop(out: _Lines, design, m: dict, root: Path, CL, gamma: float) -> None:
     from .performance import in_band_index, row_norms
 
     mission, weights = _inputs(design, root)
+    _plants(out, design, mission, weights)
     K = design.K.to_statespace()
     fresh = loop_figures(design.loop, mission, weights, K, CL, hinfnorm)
     out.equal("metrics.stable", m.get("stable"), bool(fresh["stable"]),

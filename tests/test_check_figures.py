@@ -284,3 +284,16 @@ def test_figure_rtol_loosens_the_figure_comparison_on_the_command_line(root, cap
                for e in without_progress(capsys.readouterr().err))
     assert main(["check", "--root", str(root), "--figure-rtol", "1e-3"]) == 0
     capsys.readouterr()
+
+
+@pytest.mark.parametrize("block", ["generalized_plant", "generalized_plant_discrete"])
+def test_a_stored_plant_other_than_the_inputs_give_is_refused(root, block):
+    def edit(doc):
+        A = doc[block]["A"]
+        i, j = max(((i, j) for i in range(len(A)) for j in range(len(A))),
+                   key=lambda ij: abs(A[ij[0]][ij[1]]))
+        A[i][j] *= 1.0 + 1e-6
+    path = _edit(root, edit)
+    fails = _fails(root)
+    assert any(line.startswith(f"{path}: {block}.A[") and "the plant built from the "
+               "design's inputs" in line for line in fails), fails
