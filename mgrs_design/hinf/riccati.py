@@ -22,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg as sla
 
 from ..linsys.schur import ordered_schur
 
@@ -97,16 +98,20 @@ def stabilizing_solution(Hm, tol: Tolerances):
     figs = {}
     if n == 0:
         return np.zeros((0, 0)), "", figs
-    scale = np.linalg.norm(Hm, 1)
+    # exact (power-of-two) balancing of the Hamiltonian first (LAPACK xGEBAL, as scipy's
+    # solve_continuous_are does): the axis test is relative to the balanced norm
+    Hb, (dh, _) = sla.matrix_balance(Hm, permute=False, separate=True)
+    scale = np.linalg.norm(Hb, 1)
     thr = tol.axis * scale
-    T, Z, sdim = ordered_schur(Hm, lambda re, im: re < -thr)
+    T, Z, sdim = ordered_schur(Hb, lambda re, im: re < -thr)
+    Z = dh[:, None] * Z[:, :n]
     d = np.diag(T)  # real parts (2x2 blocks are standardized with equal diagonal)
     figs["axis_distance"] = float(np.min(np.abs(d)) / scale) if scale > 0 else 0.0
     if sdim != n:
         return None, "Hamiltonian eigenvalue on (or near) the imaginary axis", figs
     U1 = Z[:n, :n]
     U2 = Z[n:, :n]
-    sv = np.linalg.svd(U1, compute_uv=False)
+    sv = np.linalg.svd(U1 / np.linalg.norm(Z, axis=0)[None, :], compute_uv=False)
     rc = sv[-1] / sv[0]
     figs["rcond_U1"] = float(rc)
     if rc < tol.cond:

@@ -27,6 +27,7 @@ import numpy as np
 
 from ..errors import AssumptionError, CertificationError, ConvergenceError, InputError
 from .assumptions import axis_tol_default, check_assumptions, hautus_tol_default
+from .coordinates import align_states
 from ..linsys import PartitionedPlant, is_stable, lft, sigma_max
 from .norm import _test_frequencies, linf_norm
 from .result import HinfResult
@@ -63,7 +64,8 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
                tol: Tolerances = Tolerances(),
                rank_tol: float = rank_tol_default,
                axis_tol: float = axis_tol_default, hautus_tol: float = hautus_tol_default,
-               norm_rtol: float | None = None, max_expansions: int = 8) -> dict:
+               norm_rtol: float | None = None, max_expansions: int = 8,
+               align: bool = True) -> dict:
     """Certified H-infinity synthesis on arrays (the numerical core of :func:`hinfsyn`).
 
     Parameters
@@ -109,6 +111,10 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
         Tolerances of the assumption checks (relative; see :mod:`.assumptions`).
     norm_rtol : float, optional
         Accuracy of the certifying norm computation; default ``min(1e-7, rtol / 100)``.
+    align : bool
+        Run the Riccati iteration in the principal axes of the plant's LQG Riccati solution
+        (:func:`.coordinates.align_states`; default), which makes the result independent of
+        the state coordinates the plant is given in. False keeps the given (balanced) states.
 
     Returns
     -------
@@ -147,6 +153,10 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
                    D[p1:, :m1], D[p1:, m1:], rank_tol=rank_tol)
     margins = check_assumptions(nz.A, nz.B1, nz.B2, nz.C1, nz.C2, m2=ncon, p2=nmeas,
                                 axis_tol=axis_tol, hautus_tol=hautus_tol)
+    alignment = None
+    if align:
+        nz, alignment, aligned = align_states(nz)
+        margins = {**margins, **aligned}
     args = (nz.A, nz.B1, nz.B2, nz.C1, nz.C2, nz.D11)
     g_lb = parrott_bound(nz.D11, ncon, nmeas)
     log = []
@@ -237,7 +247,7 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
     for bo in ladder:
         try:
             out = _design_and_certify(A, B, C, D, nmeas, ncon, nz, args, best, hi, bo, g_lb,
-                                      tol, rtol, norm_rtol, log)
+                                      tol, rtol, norm_rtol, log, alignment)
         except CertificationError as exc:
             failure = exc
             log.append({"gamma": float(hi * (1.0 + bo)), "feasible": True, "design": True,
@@ -316,8 +326,14 @@ def _check_bracket(bracket, g_lb, test):
 
 
 def _design_and_certify(A, B, C, D, nmeas, ncon, nz, args, best, hi, backoff, g_lb, tol, rtol,
-                        norm_rtol, log):
-    """Central controller at hi (1 + backoff), back to user coordinates, certified."""
+                        norm_rtol, log, alignment=None):
+    """Central controller at hi (1 + backoff), back to user coordinates, certified.
+
+    The certificate closes the loop with the user's plant; with an ``alignment`` its states
+    are first mapped to the aligned ones (compensated products, :mod:`.coordinates`), where
+    stability and the norm are computed to working accuracy. The closed loop returned is the
+    one in the user's states.
+    """
     g_design = hi * (1.0 + backoff)
     f = best
     if backoff > 0:
@@ -342,17 +358,23 @@ def _design_and_certify(A, B, C, D, nmeas, ncon, nz, args, best, hi, backoff, g_
     # the plant's state normalization never enters the controller: only the u and y maps
     # are undone
     Ak, Bk, Ck, Dk = unnormalize_controller(Ak, Bk, Ck, Dk, nz)
+    K = (Ak, Bk, Ck, Dk)
     try:
-        Acl, Bcl, Ccl, Dcl = lft((A, B, C, D), (Ak, Bk, Ck, Dk), n_control=ncon, n_measurement=nmeas)
+        Acl, Bcl, Ccl, Dcl = lft((A, B, C, D), K, n_control=ncon, n_measurement=nmeas)
+        cert = (Acl, Bcl, Ccl, Dcl) if alignment is None else lft(
+            (*alignment.plant(A, B, C), D), K, n_control=ncon, n_measurement=nmeas)
     except ValueError as exc:
         raise CertificationError(f"hinfsyn: {exc}") from None
-    # certification on the user's own data
-    if not is_stable(Acl):
-        lam = np.linalg.eigvals(Acl)
+    # certification on the user's own data: stable in its states and in the aligned ones (a
+    # loop whose verdict depends on the coordinates has poles within rounding of the axis)
+    for Ac in ((Acl,) if alignment is None else (cert[0], Acl)):
+        if is_stable(Ac):
+            continue
+        lam = np.linalg.eigvals(Ac)
         raise CertificationError(
             f"hinfsyn: the closed loop of the computed controller is unstable (largest real "
             f"part of a pole {lam.real.max():.3g}); gamma_design={g_design:.6g}")
-    gam, wpk = linf_norm(Acl, Bcl, Ccl, Dcl, rtol=norm_rtol)
+    gam, wpk = linf_norm(*cert, rtol=norm_rtol)
     if gam > g_design * (1.0 + rtol):
         raise CertificationError(
             f"hinfsyn: the closed-loop norm {gam:.6g} exceeds the design gamma {g_design:.6g} "
