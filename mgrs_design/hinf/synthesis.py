@@ -41,6 +41,9 @@ __all__ = ["synthesize", "hinfsyn", "BACKOFF_DEFAULT"]
 BACKOFF_DEFAULT = 1e-3
 
 _EXPAND = 100.0
+#: A closed-loop pole must be this many times its rounding (measured in two coordinates) left
+#: of the axis to be certified (as ``spread_factor`` of the assumption checks).
+_SPREAD = 10.0
 #: The root model is used once the bracket, and the two feasible points it extrapolates from,
 #: lie within this relative width above the infeasible end.
 _MODEL_BRACKET = 0.01
@@ -365,15 +368,17 @@ def _design_and_certify(A, B, C, D, nmeas, ncon, nz, args, best, hi, backoff, g_
             (*alignment.plant(A, B, C), D), K, n_control=ncon, n_measurement=nmeas)
     except ValueError as exc:
         raise CertificationError(f"hinfsyn: {exc}") from None
-    # certification on the user's own data: stable in its states and in the aligned ones (a
-    # loop whose verdict depends on the coordinates has poles within rounding of the axis)
-    for Ac in ((Acl,) if alignment is None else (cert[0], Acl)):
-        if is_stable(Ac):
-            continue
-        lam = np.linalg.eigvals(Ac)
+    # certification on the user's own data. With an alignment the poles are computed in both
+    # state coordinates: the difference of the rightmost real parts measures their rounding,
+    # and a loop that is stable by less than _SPREAD times that is not certified
+    right = [np.linalg.eigvals(Ac).real.max() if Ac.size else -np.inf
+             for Ac in ((cert[0],) if alignment is None else (cert[0], Acl))]
+    spread = abs(right[0] - right[-1]) if np.isfinite(right[0]) else 0.0
+    if not (is_stable(cert[0]) and max(right) < -_SPREAD * spread):
         raise CertificationError(
             f"hinfsyn: the closed loop of the computed controller is unstable (largest real "
-            f"part of a pole {lam.real.max():.3g}); gamma_design={g_design:.6g}")
+            f"part of a pole {max(right):.3g}, rounding {spread:.2g}); "
+            f"gamma_design={g_design:.6g}")
     gam, wpk = linf_norm(*cert, rtol=norm_rtol)
     if gam > g_design * (1.0 + rtol):
         raise CertificationError(
