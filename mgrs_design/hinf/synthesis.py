@@ -6,7 +6,8 @@ Method (see ``docs/hinf.md``):
    are u, the last ``nmeas`` outputs are y, ``u = K y``);
 2. normalize (:mod:`.scaling`): D12 = [0; I], D21 = [0, I], balanced states; D22 is kept
    aside and removed by loop shifting (Zhou, Doyle and Glover 1996, Sec. 17.2);
-3. check A1 to A4 (:mod:`.assumptions`);
+3. check A1 to A4 (:mod:`.assumptions`), then rotate the states onto the principal axes of
+   the LQG Riccati solution and balance again (:mod:`.coordinates`);
 4. bracket the optimum: the lower end starts at the Parrott bound of D11 (no controller does
    better), the upper end is found from a finite, unit-independent start by steps of a factor
    100 until the two-Riccati test (:mod:`.riccati`) changes outcome; bisect (geometrically,
@@ -14,8 +15,10 @@ Method (see ``docs/hinf.md``):
    ``gamma_feasible <= gamma_infeasible * (1 + rtol)``;
 5. evaluate the central controller at ``gamma_feasible * (1 + backoff)`` (the back-off keeps
    ``I - Y X / gamma^2`` well conditioned), undo the loop shift and the normalization;
-6. certify: close the loop with the *original* plant, check stability and recompute the norm
-   with :func:`.norm.linf_norm`; an unstable closed loop, or a norm above the design gamma by
+6. certify: close the loop with the *original* plant (its states mapped to the aligned ones
+   by compensated products), check stability in both state coordinates and recompute the
+   norm with :func:`.norm.linf_norm`; an unstable closed loop, or a norm above the design
+   gamma by
    more than ``rtol``, moves the back-off up a 1-2-5 ladder (to ``max_backoff``) and raises
    :class:`CertificationError` when no rung certifies. A controller that beats the infeasible
    end of the bracket resets that end to the Parrott bound (noted in ``conditioning``).
@@ -27,6 +30,7 @@ import numpy as np
 
 from ..errors import AssumptionError, CertificationError, ConvergenceError, InputError
 from .assumptions import axis_tol_default, check_assumptions, hautus_tol_default
+from .bracket import check_bracket, predict_root
 from .coordinates import align_states
 from ..linsys import PartitionedPlant, is_stable, lft, sigma_max
 from .norm import _test_frequencies, linf_norm
@@ -195,7 +199,7 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
         hi, best = float(gamma_max), f
         feasible.append(f)
     elif bracket is not None:
-        lo, hi, best, feasible, widened = _check_bracket(bracket, g_lb, test)
+        lo, hi, best, feasible, widened = check_bracket(bracket, g_lb, test)
     else:
         g = _start_gamma(nz, g_lb)
         for k in range(max_expansions + 1):
@@ -209,7 +213,7 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
             g *= _EXPAND
         feasible.append(f)
     # bisection (geometric; while lo == 0, step down by the expansion factor), accelerated
-    # near the end by a safeguarded root model of the feasibility figures (see _predict_root)
+    # near the end by a safeguarded root model of the feasibility figures (see bracket.predict_root)
     model_on = bool(accelerate)
     # a warm bracket is already narrow: the root model may place points from its start
     model_bracket = _MODEL_BRACKET if bracket is None or lo <= 0 else max(
@@ -218,7 +222,7 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
         g = np.sqrt(lo * hi) if lo > 0 else hi / _EXPAND
         aim = None
         if model_on and lo > 0 and hi < lo * (1.0 + model_bracket):
-            pred = _predict_root(feasible, lo, lo * (1.0 + 2.0 * model_bracket))
+            pred = predict_root(feasible, lo, lo * (1.0 + 2.0 * model_bracket))
             if pred is not None and lo < pred < hi:
                 if hi > pred * (1.0 + rtol):
                     aim, g = "above", pred * (1.0 + rtol / 3.0)
@@ -284,50 +288,6 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
             "log": log, "conditioning": cond}
 
 
-def _check_bracket(bracket, g_lb, test):
-    """Test a warm-start bracket's ends and widen a wrong end (see ``synthesize``).
-
-    Returns ``lo, hi, best, feasible, widened``: a certified infeasible lower end (a failed
-    test, or the Parrott bound), the feasible upper end, its test, the feasible tests made,
-    and how many times an end was moved. ``test`` bounds the work (``max_iter``).
-    """
-    try:
-        g_lo, g_hi = (float(g) for g in bracket)
-    except (TypeError, ValueError):
-        raise InputError("argument", "bracket", "two numbers (gamma_lo, gamma_hi)",
-                         bracket) from None
-    if not (np.isfinite(g_lo) and np.isfinite(g_hi) and 0 < g_lo < g_hi):
-        raise InputError("argument", "bracket", "two finite numbers 0 < gamma_lo < gamma_hi",
-                         bracket)
-    ratio = g_hi / g_lo
-    lo, feasible, widened = g_lb, [], 0
-    g, step = max(g_hi, g_lb * ratio), ratio
-    while True:                     # the upper end: moved up until a controller reaches it
-        f = test(g)
-        if f.feasible:
-            hi, best = g, f
-            feasible.append(f)
-            break
-        lo = max(lo, g)
-        g *= step
-        step *= step
-        widened += 1
-    if lo > g_lb:                   # the upper end was moved: its last failure is the lower end
-        return lo, hi, best, feasible, widened
-    g, step = g_lo, ratio
-    while g > g_lb and g < hi:      # the lower end: moved down until no controller reaches it
-        f = test(g)
-        if not f.feasible:
-            lo = g
-            break
-        hi, best = g, f
-        feasible.append(f)
-        g /= step
-        step *= step
-        widened += 1
-    return lo, hi, best, feasible, widened
-
-
 def _design_and_certify(A, B, C, D, nmeas, ncon, nz, args, best, hi, backoff, g_lb, tol, rtol,
                         norm_rtol, log, alignment=None):
     """Central controller at hi (1 + backoff), back to user coordinates, certified.
@@ -386,38 +346,6 @@ def _design_and_certify(A, B, C, D, nmeas, ncon, nz, args, best, hi, backoff, g_
             f"by more than rtol={rtol:g}; the Riccati solutions are too ill conditioned "
             f"(rcond Z {kfig['rcond_Z']:.2e}); try a larger backoff")
     return Ak, Bk, Ck, Dk, Acl, Bcl, Ccl, Dcl, gam, wpk, g_design, f, kfig
-
-
-def _predict_root(feasible, lo, g_max):
-    """Predicted optimal gamma from the two smallest feasible tests below ``g_max``.
-
-    Near the optimum each feasibility figure that binds goes to zero regularly: the squared
-    distance of a Hamiltonian eigenvalue pair from the imaginary axis (two eigenvalues meet on
-    the axis: square-root behaviour), the reciprocal condition of U1 (the Riccati solution
-    grows like 1 / (gamma - gamma_opt)) and ``1 - rho(XY) / gamma^2``. Each is extrapolated
-    linearly to zero; the largest root in (lo, smallest feasible gamma) is returned (the
-    binding figure vanishes first), or None. The prediction only places test points; the
-    bracket always comes from actual tests.
-    """
-    near = sorted((f for f in feasible if f.gamma <= g_max), key=lambda f: f.gamma)
-    if len(near) < 2:
-        return None
-    f1, f2 = near[:2]
-    g1, g2 = f1.gamma, f2.gamma
-    roots = []
-    for key, power in (("x_axis_distance", 2), ("y_axis_distance", 2), ("x_rcond_U1", 1),
-                       ("y_rcond_U1", 1), ("coupling", 1)):
-        if key == "coupling":
-            v1 = 1.0 - f1.figures.get("rho_over_gamma2", np.nan)
-            v2 = 1.0 - f2.figures.get("rho_over_gamma2", np.nan)
-        else:
-            v1 = f1.figures.get(key, np.nan) ** power
-            v2 = f2.figures.get(key, np.nan) ** power
-        if np.isfinite(v1) and np.isfinite(v2) and v2 > v1 > 0:
-            r = g1 - v1 * (g2 - g1) / (v2 - v1)
-            if lo < r < g1:
-                roots.append(r)
-    return max(roots) if roots else None
 
 
 def _no_feasible_gamma(g, f, tests, margins) -> str:
@@ -497,7 +425,8 @@ def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *,
         Bound on the number of feasibility tests.
     **tolerances
         ``max_backoff``, ``tol`` (:class:`~mgrs_design.hinf.riccati.Tolerances`),
-        ``rank_tol``, ``axis_tol``, ``hautus_tol``, ``norm_rtol``: see :func:`synthesize`.
+        ``rank_tol``, ``axis_tol``, ``hautus_tol``, ``norm_rtol``, ``align``: see
+        :func:`synthesize`.
 
     Returns
     -------

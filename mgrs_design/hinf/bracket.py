@@ -1,0 +1,85 @@
+"""Warm-start bracket checks and the root model of the bisection (see :mod:`.synthesis`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+
+__all__ = ["check_bracket", "predict_root"]
+
+
+def check_bracket(bracket, g_lb, test):
+    """Test a warm-start bracket's ends and widen a wrong end (see ``synthesize``).
+
+    Returns ``lo, hi, best, feasible, widened``: a certified infeasible lower end (a failed
+    test, or the Parrott bound), the feasible upper end, its test, the feasible tests made,
+    and how many times an end was moved. ``test`` bounds the work (``max_iter``).
+    """
+    try:
+        g_lo, g_hi = (float(g) for g in bracket)
+    except (TypeError, ValueError):
+        raise InputError("argument", "bracket", "two numbers (gamma_lo, gamma_hi)",
+                         bracket) from None
+    if not (np.isfinite(g_lo) and np.isfinite(g_hi) and 0 < g_lo < g_hi):
+        raise InputError("argument", "bracket", "two finite numbers 0 < gamma_lo < gamma_hi",
+                         bracket)
+    ratio = g_hi / g_lo
+    lo, feasible, widened = g_lb, [], 0
+    g, step = max(g_hi, g_lb * ratio), ratio
+    while True:                     # the upper end: moved up until a controller reaches it
+        f = test(g)
+        if f.feasible:
+            hi, best = g, f
+            feasible.append(f)
+            break
+        lo = max(lo, g)
+        g *= step
+        step *= step
+        widened += 1
+    if lo > g_lb:                   # the upper end was moved: its last failure is the lower end
+        return lo, hi, best, feasible, widened
+    g, step = g_lo, ratio
+    while g > g_lb and g < hi:      # the lower end: moved down until no controller reaches it
+        f = test(g)
+        if not f.feasible:
+            lo = g
+            break
+        hi, best = g, f
+        feasible.append(f)
+        g /= step
+        step *= step
+        widened += 1
+    return lo, hi, best, feasible, widened
+
+
+def predict_root(feasible, lo, g_max):
+    """Predicted optimal gamma from the two smallest feasible tests below ``g_max``.
+
+    Near the optimum each feasibility figure that binds goes to zero regularly: the squared
+    distance of a Hamiltonian eigenvalue pair from the imaginary axis (two eigenvalues meet on
+    the axis: square-root behaviour), the reciprocal condition of U1 (the Riccati solution
+    grows like 1 / (gamma - gamma_opt)) and ``1 - rho(XY) / gamma^2``. Each is extrapolated
+    linearly to zero; the largest root in (lo, smallest feasible gamma) is returned (the
+    binding figure vanishes first), or None. The prediction only places test points; the
+    bracket always comes from actual tests.
+    """
+    near = sorted((f for f in feasible if f.gamma <= g_max), key=lambda f: f.gamma)
+    if len(near) < 2:
+        return None
+    f1, f2 = near[:2]
+    g1, g2 = f1.gamma, f2.gamma
+    roots = []
+    for key, power in (("x_axis_distance", 2), ("y_axis_distance", 2), ("x_rcond_U1", 1),
+                       ("y_rcond_U1", 1), ("coupling", 1)):
+        if key == "coupling":
+            v1 = 1.0 - f1.figures.get("rho_over_gamma2", np.nan)
+            v2 = 1.0 - f2.figures.get("rho_over_gamma2", np.nan)
+        else:
+            v1 = f1.figures.get(key, np.nan) ** power
+            v2 = f2.figures.get(key, np.nan) ** power
+        if np.isfinite(v1) and np.isfinite(v2) and v2 > v1 > 0:
+            r = g1 - v1 * (g2 - g1) / (v2 - v1)
+            if lo < r < g1:
+                roots.append(r)
+    return max(roots) if roots else None
