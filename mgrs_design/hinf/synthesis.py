@@ -18,10 +18,10 @@ Method (see ``docs/hinf.md``):
 6. certify: close the loop with the *original* plant (its states mapped to the aligned ones
    by compensated products), check stability in both state coordinates and recompute the
    norm with :func:`.norm.linf_norm`; an unstable closed loop, or a norm above the design
-   gamma by
-   more than ``rtol``, moves the back-off up a 1-2-5 ladder (to ``max_backoff``) and raises
-   :class:`CertificationError` when no rung certifies. A controller that beats the infeasible
-   end of the bracket resets that end to the Parrott bound (noted in ``conditioning``).
+   gamma by more than ``rtol``, moves the back-off up a 1-2-5 ladder (to ``max_backoff``)
+   and raises :class:`CertificationError` when no rung certifies. A controller that beats
+   the infeasible end of the bracket resets that end to the Parrott bound (noted in
+   ``conditioning``).
 """
 
 from __future__ import annotations
