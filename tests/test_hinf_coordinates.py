@@ -184,3 +184,26 @@ def test_hinfsyn_same_gamma_and_certified_controller_in_any_realization(loop, k)
     assert is_stable(Acl)
     norm, _ = hinfnorm(ct.ss(Acl, Bcl, Ccl, Dcl))
     assert norm <= res["gamma_design"] * (1 + RTOL), (norm, res["gamma_design"])
+
+
+def test_certificate_refuses_a_loop_whose_stability_depends_on_the_coordinates(monkeypatch):
+    """The stability gate of the certificate: the rightmost closed-loop pole, computed in the
+    user's and in the aligned states, must lie left of the axis by 10 times the difference.
+    Mutation: the aligned copy of the plant is shifted by ``delta I`` (delta of the order of
+    the slowest closed-loop pole, 1.8e-5 rad/s here), so the two computations disagree by
+    delta; every back-off rung is then refused, naming the rounding."""
+    from mgrs_design.errors import CertificationError
+    from mgrs_design.hinf import coordinates
+
+    rng = np.random.default_rng([SEED, 120])
+    A, B, C, D, nmeas, ncon = _random_plant(rng)
+    synthesize(A, B, C, D, nmeas, ncon, rtol=RTOL)                # certifies unmutated
+    exact = coordinates.Alignment.plant
+
+    def shifted(self, A, B, C):
+        Aa, Ba, Ca = exact(self, A, B, C)
+        return Aa + 1e-5 * np.eye(Aa.shape[0]), Ba, Ca
+
+    monkeypatch.setattr(coordinates.Alignment, "plant", shifted)
+    with pytest.raises(CertificationError, match="rounding"):
+        synthesize(A, B, C, D, nmeas, ncon, rtol=RTOL)
