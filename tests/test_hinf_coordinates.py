@@ -19,7 +19,9 @@ with the given-coordinates path (``align=False``), which is independent of the c
 Asserted for every plant: no exception (no refusal); the transformed synthesis' bracket meets
 the reference bracket within ``RTOL``; the controller, closed with the reference-coordinate
 copy of the plant (python-control-free ``linsys.lft``), is stable and its ``hinfnorm`` is below
-the reported design gamma times ``1 + RTOL``.
+the reported design gamma times ``1 + RTOL``; ``hinfnorm(..., align=True)`` of the closed loop
+in the transformed states agrees within ``NORM_RTOL`` with the norm of the same closed-loop data
+mapped back to the reference states in extended precision.
 
 Seeds: plant ``k`` (0..199) uses ``numpy.random.default_rng([SEED, k])`` with ``SEED = 2212``
 for the random plant (when it is one) and the transformation; loops: ``k < 30`` drag-free,
@@ -39,6 +41,9 @@ from mgrs_design.linsys import balance_states, is_stable, lft
 
 SEED = 2212
 RTOL = 1e-4
+#: hinfnorm(align=True) in the transformed states against the reference states (measured: up
+#: to 1.0e-5 on the roll/yaw loops, 8e-8 or less on the others; docs/hinf.md, "Coordinates")
+NORM_RTOL = RTOL
 COUNTS = (("drag_free", 30), ("pitch", 40), ("roll_yaw", 40), ("random", 90))
 CASES = [(loop, k) for k, loop in enumerate(
     [name for name, count in COUNTS for _ in range(count)])]
@@ -184,6 +189,15 @@ def test_hinfsyn_same_gamma_and_certified_controller_in_any_realization(loop, k)
     assert is_stable(Acl)
     norm, _ = hinfnorm(ct.ss(Acl, Bcl, Ccl, Dcl))
     assert norm <= res["gamma_design"] * (1 + RTOL), (norm, res["gamma_design"])
+    # the norm engine on the closed loop in the user's (transformed) states, aligned, against
+    # the same rounded closed-loop data mapped back in extended precision
+    nk = res["Ak"].shape[0]
+    T = np.block([[S, np.zeros((S.shape[0], nk))], [np.zeros((nk, S.shape[0])), np.eye(nk)]])
+    ones = np.ones(res["Bcl"].shape[1]), np.ones(res["Ccl"].shape[0])
+    Ar, Br, Cr, Dr = _back(T, res["Acl"], res["Bcl"], res["Ccl"], res["Dcl"], *ones)
+    ref_norm, _ = hinfnorm(ct.ss(Ar, Br, Cr, Dr))
+    user, _ = hinfnorm(ct.ss(res["Acl"], res["Bcl"], res["Ccl"], res["Dcl"]), align=True)
+    assert user == pytest.approx(ref_norm, rel=NORM_RTOL)
 
 
 def test_certificate_refuses_a_loop_whose_stability_depends_on_the_coordinates(monkeypatch):

@@ -21,7 +21,7 @@ __all__ = ["hinfsyn", "hinfnorm", "HinfResult", "is_stable", "lft", "synthesize"
            "linf_norm", "has_imaginary_eig", "Tolerances", "BACKOFF_DEFAULT"]
 
 
-def hinfnorm(sys, *, rtol: float = 1e-7, max_iter: int = 60):
+def hinfnorm(sys, *, rtol: float = 1e-7, max_iter: int = 60, align: bool = False):
     """H-infinity (L-infinity) norm of a StateSpace system and its peak frequency.
 
     Computes the L-infinity norm, the supremum of the largest singular value over the
@@ -38,6 +38,9 @@ def hinfnorm(sys, *, rtol: float = 1e-7, max_iter: int = 60):
         Relative accuracy: the supremum lies in ``[norm, norm * (1 + 2 rtol)]``.
     max_iter : int
         Bound on the Hamiltonian iterations.
+    align : bool
+        Compute in a realization aligned with the system's own scales (for systems given in
+        badly conditioned coordinates; see :func:`linf_norm`).
 
     Returns
     -------
@@ -50,4 +53,4 @@ def hinfnorm(sys, *, rtol: float = 1e-7, max_iter: int = 60):
     if not isinstance(sys, ct.StateSpace):
         sys = ct.ss(sys)
     dt = None if (sys.dt is None or sys.dt == 0) else sys.dt
-    return linf_norm(sys.A, sys.B, sys.C, sys.D, dt, rtol=rtol, max_iter=max_iter)
+    return linf_norm(sys.A, sys.B, sys.C, sys.D, dt, rtol=rtol, max_iter=max_iter, align=align)

@@ -34,7 +34,8 @@ from ..linsys import balance_states
 from ..linsys.schur import ordered_schur
 from .scaling import Normalized
 
-__all__ = ["Alignment", "align_states", "lqg_control_riccati", "dot2"]
+__all__ = ["Alignment", "align_states", "aligned_realization", "lqg_control_riccati",
+           "dot2"]
 
 _VELTKAMP = 134217729.0  # 2**27 + 1: splits a double into two 26-bit halves
 
@@ -201,3 +202,36 @@ def align_states(nz: Normalized) -> tuple[Normalized, Alignment | None, dict]:
     out = replace(nz, A=(A * s[None, :]) / s[:, None], B1=B1 / s[:, None], B2=B2 / s[:, None],
                   C1=C1 * s[None, :], C2=C2 * s[None, :], state_scale=s)
     return out, Alignment(V, nz.state_scale, s), figs
+
+
+def aligned_realization(A, B, C):
+    """A realization of ``(A, B, C)`` in the principal axes of its own LQ Riccati solution.
+
+    For a system without a plant partition (e.g. a closed loop whose norm is wanted): the
+    solution of ``As^T X + X As - X b b^T X + c^T c = 0`` with ``b = B / ||B||``,
+    ``c = C / ||C||`` and ``As = A - 1e-3 rho(A) I`` (as in :func:`lqg_control_riccati`, of
+    which it is the case ``C12 = 0``) gives the rotation, applied with compensated products,
+    then a power-of-two balancing. The transfer function is unchanged; the given realization
+    is returned when that solution does not exist in working precision.
+
+    Parameters
+    ----------
+    A, B, C : ndarray
+        State-space matrices (D is not affected).
+
+    Returns
+    -------
+    A, B, C : ndarray
+    """
+    n = A.shape[0]
+    nb, nc = np.linalg.norm(B), np.linalg.norm(C)
+    if n == 0 or nb == 0 or nc == 0:
+        return A, B, C
+    # rows met by no input (C12 = 0) appended: lqg_control_riccati's layout
+    X = lqg_control_riccati(A, B / nb, np.vstack([C / nc, np.zeros((B.shape[1], n))]))
+    if X is None or not np.all(np.isfinite(X)):
+        return A, B, C
+    _, V = np.linalg.eigh(X)
+    A, B, C = _similar(V, A), dot2(V.T, B), dot2(C, V)
+    s = balance_states(A, B, C)
+    return (A * s[None, :]) / s[:, None], B / s[:, None], C * s[None, :]

@@ -31,6 +31,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import ConvergenceError, InputError
+from .coordinates import aligned_realization
 from ..linsys import (as_arrays, balance_states, cayley, hamiltonian, imag_axis_tol_default,
                       imaginary_axis_frequencies, scale_states, sigma_max)
 
@@ -99,7 +100,7 @@ def _refine_peak(A, B, C, D, w0, hess, *, span: float = 10.0 ** 0.25, steps: int
 
 
 def linf_norm(A, B, C, D, dt=None, *, rtol: float = 1e-7, max_iter: int = 60,
-              tol: float = imag_axis_tol_default):
+              tol: float = imag_axis_tol_default, align: bool = False):
     """L-infinity norm of ``G = (A, B, C, D)`` and the frequency where it is attained.
 
     Two-step Hamiltonian algorithm of Bruinsma and Steinbuch (1990). The value returned is a
@@ -119,6 +120,12 @@ def linf_norm(A, B, C, D, dt=None, *, rtol: float = 1e-7, max_iter: int = 60,
         Bound on the Hamiltonian iterations (quadratic convergence: a handful suffice).
     tol : float
         Imaginary-axis tolerance of :func:`mgrs_design.linsys.has_imaginary_eig`.
+    align : bool
+        Compute in the principal axes of the system's LQ Riccati solution
+        (:func:`.coordinates.aligned_realization`): for a realization in badly conditioned
+        coordinates (a dense similarity of condition number up to 1e4 applied to a mission
+        closed loop), where the given-coordinates computation can miss the peak
+        (``docs/hinf.md``, "Coordinates"). Costs one more 2n x 2n Schur form.
 
     Returns
     -------
@@ -156,6 +163,8 @@ def linf_norm(A, B, C, D, dt=None, *, rtol: float = 1e-7, max_iter: int = 60,
     # on the state units
     sc = balance_states(A, B, C)
     A, B, C = scale_states(sc, A, B, C)
+    if align and n:
+        A, B, C = aligned_realization(A, B, C)
     # poles on the imaginary axis: the response is unbounded there (if the mode is
     # controllable and observable; otherwise the singular values stay finite)
     lam = np.linalg.eigvals(A) if n else np.zeros(0)
