@@ -10,10 +10,11 @@ them again: the tests then fail, or accept at the wrong gamma, and the norm of t
 in those coordinates misses its peak (``docs/hinf.md``, "Coordinates", for the measurements).
 
 :func:`align_states` restores such coordinates: it rotates the states onto the eigenvectors of
-the stabilizing solution ``X0`` of the LQG control Riccati equation of the normalized plant
-(the ``gamma -> inf`` limit of the X equation; Zhou, Doyle and Glover 1996, Sec. 14.1 and
-17.1), an orthogonal map, then balances by powers of two again. ``X0`` transforms as
-``S^T X0 S`` under a similarity, so its principal axes are where the plant's scales are, and
+the stabilizing solution of an LQG Riccati equation of the normalized plant (the
+``gamma -> inf`` limit of the X or Y equation; Zhou, Doyle and Glover 1996, Sec. 14.1 and
+17.1), by default the filter one ``Y0`` (of the dual equation), an orthogonal map, then
+balances by powers of two again. ``Y0`` transforms as ``S^-1 Y0 S^-T`` (``X0`` as
+``S^T X0 S``) under a similarity, so its principal axes are where the plant's scales are, and
 the eigenvectors of a symmetric matrix are computed to working accuracy (Golub and Van Loan,
 *Matrix Computations*, 4th ed. 2013, Sec. 8.1). The rotation itself is applied with
 compensated dot products (Ogita, Rump and Oishi, "Accurate sum and dot product", SIAM J. Sci.
@@ -168,13 +169,19 @@ class Alignment:
         return (A * so[None, :]) / so[:, None], B / so[:, None], C * so[None, :]
 
 
-def align_states(nz: Normalized) -> tuple[Normalized, Alignment | None, dict]:
-    """The normalized plant in the principal axes of its LQG Riccati solution, rebalanced.
+def align_states(nz: Normalized, side: str = "filter") -> tuple[Normalized, Alignment | None,
+                                                                dict]:
+    """The normalized plant in the principal axes of an LQG Riccati solution, rebalanced.
 
     Parameters
     ----------
     nz : Normalized
         Plant from :func:`~mgrs_design.hinf.scaling.normalize`.
+    side : {"filter", "control"}
+        Which LQG solution gives the axes: the filter one ``Y0`` (of the dual equation for
+        ``(A^T, C2^T, B1^T)``; the default, chosen from measurements: with ``X0`` the
+        30-state drag-free-like plant failed in 4 of 6 seeded coordinates, see
+        ``docs/hinf.md``) or the control one ``X0``.
 
     Returns
     -------
@@ -184,17 +191,24 @@ def align_states(nz: Normalized) -> tuple[Normalized, Alignment | None, dict]:
     Alignment or None
         The map from the user's states, None when not aligned.
     dict
-        ``aligned`` (1 or 0) and, when aligned, ``lqg_x_range`` (largest over smallest
-        absolute eigenvalue of the LQG solution; inf when singular).
+        ``aligned`` (1 or 0) and, when aligned, ``lqg_range`` (largest over smallest
+        absolute eigenvalue of the LQG solution used; inf when singular).
     """
     n = nz.A.shape[0]
-    X = lqg_control_riccati(nz.A, nz.B2, nz.C1) if n else None
+    if side not in ("filter", "control"):
+        raise ValueError(f"align_states: side must be 'filter' or 'control', found {side!r}")
+    if not n:
+        X = None
+    elif side == "filter":      # the dual: (A^T, C2^T, B1^T) has the layout of (A, B2, C1)
+        X = lqg_control_riccati(nz.A.T, nz.C2.T, nz.B1.T)
+    else:
+        X = lqg_control_riccati(nz.A, nz.B2, nz.C1)
     if X is None or not np.all(np.isfinite(X)):
         return nz, None, {"aligned": 0}
     w, V = np.linalg.eigh(X)
     aw = np.abs(w)
     figs = {"aligned": 1,
-            "lqg_x_range": float(aw.max() / aw.min()) if aw.min() > 0 else float("inf")}
+            "lqg_range": float(aw.max() / aw.min()) if aw.min() > 0 else float("inf")}
     A = _similar(V, nz.A)
     B1, B2 = dot2(V.T, nz.B1), dot2(V.T, nz.B2)
     C1, C2 = dot2(nz.C1, V), dot2(nz.C2, V)

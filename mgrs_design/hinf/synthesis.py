@@ -72,7 +72,7 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
                rank_tol: float = rank_tol_default,
                axis_tol: float = axis_tol_default, hautus_tol: float = hautus_tol_default,
                norm_rtol: float | None = None, max_expansions: int = 8,
-               align: bool = True) -> dict:
+               align: bool | str = True) -> dict:
     """Certified H-infinity synthesis on arrays (the numerical core of :func:`hinfsyn`).
 
     Parameters
@@ -118,10 +118,13 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
         Tolerances of the assumption checks (relative; see :mod:`.assumptions`).
     norm_rtol : float, optional
         Accuracy of the certifying norm computation; default ``min(1e-7, rtol / 100)``.
-    align : bool
-        Run the Riccati iteration in the principal axes of the plant's LQG Riccati solution
-        (:func:`.coordinates.align_states`; default), which makes the result independent of
-        the state coordinates the plant is given in. False keeps the given (balanced) states.
+    align : bool or {"filter", "control"}
+        Run the Riccati iteration in the principal axes of an LQG Riccati solution of the
+        plant (:func:`.coordinates.align_states`), which makes the result independent of the
+        state coordinates the plant is given in. True (default): the filter solution's axes,
+        and when that search or certificate fails, the control solution's (the first error is
+        raised if both fail; ``conditioning["align_side"]`` says which was used). A string
+        uses that side only; False keeps the given (balanced) states.
 
     Returns
     -------
@@ -141,6 +144,18 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
         The closed loop of the returned controller is unstable or its norm disagrees with the
         design beyond ``rtol``.
     """
+    if align is True:
+        opts = dict(gamma_max=gamma_max, bracket=bracket, rtol=rtol, backoff=backoff,
+                    max_iter=max_iter, max_backoff=max_backoff, accelerate=accelerate, tol=tol,
+                    rank_tol=rank_tol, axis_tol=axis_tol, hautus_tol=hautus_tol,
+                    norm_rtol=norm_rtol, max_expansions=max_expansions)
+        try:
+            return synthesize(A, B, C, D, nmeas, ncon, align="filter", **opts)
+        except (CertificationError, ConvergenceError) as exc:
+            try:
+                return synthesize(A, B, C, D, nmeas, ncon, align="control", **opts)
+            except (CertificationError, ConvergenceError):
+                raise exc from None
     A = np.atleast_2d(np.asarray(A, dtype=float))
     n = A.shape[0] if A.size else 0
     A = A.reshape(n, n)
@@ -162,8 +177,8 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
                                 axis_tol=axis_tol, hautus_tol=hautus_tol)
     alignment = None
     if align:
-        nz, alignment, aligned = align_states(nz)
-        margins = {**margins, **aligned}
+        nz, alignment, aligned = align_states(nz, side=align)
+        margins = {**margins, **aligned, "align_side": align if alignment else "none"}
     args = (nz.A, nz.B1, nz.B2, nz.C1, nz.C2, nz.D11)
     g_lb = parrott_bound(nz.D11, ncon, nmeas)
     log = []
