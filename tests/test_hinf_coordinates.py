@@ -221,3 +221,24 @@ def test_certificate_refuses_a_loop_whose_stability_depends_on_the_coordinates(m
     monkeypatch.setattr(coordinates.Alignment, "plant", shifted)
     with pytest.raises(CertificationError, match="rounding"):
         synthesize(A, B, C, D, nmeas, ncon, rtol=RTOL)
+
+
+def test_a1_decided_by_rounding_alone_is_refused(monkeypatch):
+    """The gate before the search: when every fixed mode of an A1 test is unresolved (margin
+    0 with unresolved modes: the data cannot say on which side of the axis they lie), the
+    synthesis refuses instead of returning a controller that rounding made possible.
+    Mutation: the checks of a valid plant report that state."""
+    from mgrs_design.errors import AssumptionError
+    from mgrs_design.hinf import synthesis
+
+    rng = np.random.default_rng([SEED, 121])
+    A, B, C, D, nmeas, ncon = _random_plant(rng)
+    synthesize(A, B, C, D, nmeas, ncon, rtol=RTOL)                # passes unmutated
+    real = synthesis.check_assumptions
+
+    def undecided(*args, **kwargs):
+        return {**real(*args, **kwargs), "a1_detectability_margin": 0.0, "a1_unresolved": 1}
+
+    monkeypatch.setattr(synthesis, "check_assumptions", undecided)
+    with pytest.raises(AssumptionError, match="not resolved in these coordinates"):
+        synthesize(A, B, C, D, nmeas, ncon, rtol=RTOL)

@@ -175,6 +175,16 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
                    D[p1:, :m1], D[p1:, m1:], rank_tol=rank_tol)
     margins = check_assumptions(nz.A, nz.B1, nz.B2, nz.C1, nz.C2, m2=ncon, p2=nmeas,
                                 axis_tol=axis_tol, hautus_tol=hautus_tol)
+    for side, what in (("stabilizability", "(A, B2) is stabilizable"),
+                       ("detectability", "(C2, A) is detectable")):
+        if margins.get(f"a1_{side}_margin") == 0.0 and margins.get("a1_unresolved", 0) > 0:
+            # every fixed mode lies within its rounding of the axis: whether A1 holds is
+            # decided by rounding, and so would be any controller found
+            raise AssumptionError(
+                "A1", f"whether {what} is not resolved in these coordinates: every mode that "
+                "no feedback moves lies within its rounding error of the imaginary axis; "
+                "remedy: give the plant in better-conditioned states, or check the inputs "
+                "and measurements")
     alignment = None
     if align:
         nz, alignment, aligned = align_states(nz, side=align)
