@@ -13,8 +13,8 @@ D22 by loop shifting). With ``D1. = [D11, D12]`` and ``D.1 = [D11; D21]``::
 A controller with ||F_l(P, K)||_inf < g exists iff g > max(sigma([D1111, D1112]),
 sigma([D1111; D1121])), both Hamiltonians have no imaginary-axis eigenvalues, X >= 0, Y >= 0
 and rho(XY) < g^2. The stabilizing solution is read off an ordered real Schur form
-(``scipy.linalg.schur(..., sort=...)``), never from ``solve_continuous_are``, which assumes a
-definite quadratic term.
+(``scipy.linalg.schur(..., sort=...)``) of the Hamiltonian balanced exactly by powers of two
+(LAPACK xGEBAL), never from ``solve_continuous_are``, which assumes a definite quadratic term.
 """
 
 from __future__ import annotations

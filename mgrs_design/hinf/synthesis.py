@@ -238,7 +238,8 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
             g *= _EXPAND
         feasible.append(f)
     # bisection (geometric; while lo == 0, step down by the expansion factor), accelerated
-    # near the end by a safeguarded root model of the feasibility figures (see bracket.predict_root)
+    # near the end by a safeguarded root model of the feasibility figures
+    # (bracket.predict_root)
     model_on = bool(accelerate)
     # a warm bracket is already narrow: the root model may place points from its start
     model_bracket = _MODEL_BRACKET if bracket is None or lo <= 0 else max(
