@@ -164,7 +164,7 @@ def test_check_rebuild_catches_a_consistent_tamper(root, capsys):
     assert rc == 0
     rc, _, err = _run(capsys, "check", "--root", root, "--rebuild")
     assert rc == 1
-    assert any(f"{root / 'designs' / 'pitch.json'}: rebuild: metrics.peak_s: stored " in e
+    assert any(f"{root / 'designs' / 'pitch.json'}: rebuild: metrics.gamma_full_order: stored " in e
                and "recomputed" in e for e in err), err
 
 

@@ -13,8 +13,8 @@ D22 by loop shifting). With ``D1. = [D11, D12]`` and ``D.1 = [D11; D21]``::
 A controller with ||F_l(P, K)||_inf < g exists iff g > max(sigma([D1111, D1112]),
 sigma([D1111; D1121])), both Hamiltonians have no imaginary-axis eigenvalues, X >= 0, Y >= 0
 and rho(XY) < g^2. The stabilizing solution is read off an ordered real Schur form
-(``scipy.linalg.schur(..., sort=...)``), never from ``solve_continuous_are``, which assumes a
-definite quadratic term.
+(``scipy.linalg.schur(..., sort=...)``) of the Hamiltonian balanced exactly by powers of two
+(LAPACK xGEBAL), never from ``solve_continuous_are``, which assumes a definite quadratic term.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg as sla
 
 from ..linsys.schur import ordered_schur
 
@@ -97,16 +98,20 @@ def stabilizing_solution(Hm, tol: Tolerances):
     figs = {}
     if n == 0:
         return np.zeros((0, 0)), "", figs
-    scale = np.linalg.norm(Hm, 1)
+    # exact (power-of-two) balancing of the Hamiltonian first (LAPACK xGEBAL, as scipy's
+    # solve_continuous_are does): the axis test is relative to the balanced norm
+    Hb, (dh, _) = sla.matrix_balance(Hm, permute=False, separate=True)
+    scale = np.linalg.norm(Hb, 1)
     thr = tol.axis * scale
-    T, Z, sdim = ordered_schur(Hm, lambda re, im: re < -thr)
+    T, Z, sdim = ordered_schur(Hb, lambda re, im: re < -thr)
+    Z = dh[:, None] * Z[:, :n]
     d = np.diag(T)  # real parts (2x2 blocks are standardized with equal diagonal)
     figs["axis_distance"] = float(np.min(np.abs(d)) / scale) if scale > 0 else 0.0
     if sdim != n:
         return None, "Hamiltonian eigenvalue on (or near) the imaginary axis", figs
     U1 = Z[:n, :n]
     U2 = Z[n:, :n]
-    sv = np.linalg.svd(U1, compute_uv=False)
+    sv = np.linalg.svd(U1 / np.linalg.norm(Z, axis=0)[None, :], compute_uv=False)
     rc = sv[-1] / sv[0]
     figs["rcond_U1"] = float(rc)
     if rc < tol.cond:

@@ -6,7 +6,8 @@ Method (see ``docs/hinf.md``):
    are u, the last ``nmeas`` outputs are y, ``u = K y``);
 2. normalize (:mod:`.scaling`): D12 = [0; I], D21 = [0, I], balanced states; D22 is kept
    aside and removed by loop shifting (Zhou, Doyle and Glover 1996, Sec. 17.2);
-3. check A1 to A4 (:mod:`.assumptions`);
+3. check A1 to A4 (:mod:`.assumptions`), then rotate the states onto the principal axes of
+   the LQG Riccati solution and balance again (:mod:`.coordinates`);
 4. bracket the optimum: the lower end starts at the Parrott bound of D11 (no controller does
    better), the upper end is found from a finite, unit-independent start by steps of a factor
    100 until the two-Riccati test (:mod:`.riccati`) changes outcome; bisect (geometrically,
@@ -17,21 +18,23 @@ Method (see ``docs/hinf.md``):
    same controller);
 5. evaluate the central controller at ``gamma_feasible * (1 + backoff)`` (the back-off keeps
    ``I - Y X / gamma^2`` well conditioned), undo the loop shift and the normalization;
-6. certify: close the loop with the *original* plant, check stability and recompute the norm
-   with :func:`.norm.linf_norm`; an unstable closed loop, or a norm above the design gamma by
-   more than ``rtol``, moves the back-off up a 1-2-5 ladder (to ``max_backoff``) and raises
-   :class:`CertificationError` when no rung certifies. A controller that beats the infeasible
-   end of the bracket resets that end to the Parrott bound (noted in ``conditioning``).
+6. certify: close the loop with the *original* plant (its states mapped to the aligned ones
+   by compensated products), check stability in both state coordinates and recompute the
+   norm with :func:`.norm.linf_norm`; an unstable closed loop, or a norm above the design
+   gamma by more than ``rtol``, moves the back-off up a 1-2-5 ladder (to ``max_backoff``)
+   and raises :class:`CertificationError` when no rung certifies. A controller that beats
+   the infeasible end of the bracket resets that end to the Parrott bound (noted in
+   ``conditioning``).
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
 from ..errors import AssumptionError, CertificationError, ConvergenceError, InputError
 from .assumptions import axis_tol_default, check_assumptions, hautus_tol_default
+from .bracket import check_bracket, predict_root, smallest_feasible_grid_point
+from .coordinates import align_states
 from ..linsys import PartitionedPlant, is_stable, lft, sigma_max
 from .norm import _test_frequencies, linf_norm
 from .result import HinfResult
@@ -45,6 +48,9 @@ __all__ = ["synthesize", "hinfsyn", "BACKOFF_DEFAULT"]
 BACKOFF_DEFAULT = 1e-3
 
 _EXPAND = 100.0
+#: A closed-loop pole must be this many times its rounding (measured in two coordinates) left
+#: of the axis to be certified (as ``spread_factor`` of the assumption checks).
+_SPREAD = 10.0
 #: The root model is used once the bracket, and the two feasible points it extrapolates from,
 #: lie within this relative width above the infeasible end.
 _MODEL_BRACKET = 0.01
@@ -68,7 +74,8 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
                tol: Tolerances = Tolerances(),
                rank_tol: float = rank_tol_default,
                axis_tol: float = axis_tol_default, hautus_tol: float = hautus_tol_default,
-               norm_rtol: float | None = None, max_expansions: int = 8) -> dict:
+               norm_rtol: float | None = None, max_expansions: int = 8,
+               align: bool | str = True) -> dict:
     """Certified H-infinity synthesis on arrays (the numerical core of :func:`hinfsyn`).
 
     Parameters
@@ -114,6 +121,13 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
         Tolerances of the assumption checks (relative; see :mod:`.assumptions`).
     norm_rtol : float, optional
         Accuracy of the certifying norm computation; default ``min(1e-7, rtol / 100)``.
+    align : bool or {"filter", "control"}
+        Run the Riccati iteration in the principal axes of an LQG Riccati solution of the
+        plant (:func:`.coordinates.align_states`), which makes the result independent of the
+        state coordinates the plant is given in. True (default): the filter solution's axes,
+        and when that search or certificate fails, the control solution's (the first error is
+        raised if both fail; ``conditioning["align_side"]`` says which was used). A string
+        uses that side only; False keeps the given (balanced) states.
 
     Returns
     -------
@@ -133,6 +147,18 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
         The closed loop of the returned controller is unstable or its norm disagrees with the
         design beyond ``rtol``.
     """
+    if align is True:
+        opts = dict(gamma_max=gamma_max, bracket=bracket, rtol=rtol, backoff=backoff,
+                    max_iter=max_iter, max_backoff=max_backoff, accelerate=accelerate, tol=tol,
+                    rank_tol=rank_tol, axis_tol=axis_tol, hautus_tol=hautus_tol,
+                    norm_rtol=norm_rtol, max_expansions=max_expansions)
+        try:
+            return synthesize(A, B, C, D, nmeas, ncon, align="filter", **opts)
+        except (CertificationError, ConvergenceError) as exc:
+            try:
+                return synthesize(A, B, C, D, nmeas, ncon, align="control", **opts)
+            except (CertificationError, ConvergenceError):
+                raise exc from None
     A = np.atleast_2d(np.asarray(A, dtype=float))
     n = A.shape[0] if A.size else 0
     A = A.reshape(n, n)
@@ -152,6 +178,20 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
                    D[p1:, :m1], D[p1:, m1:], rank_tol=rank_tol)
     margins = check_assumptions(nz.A, nz.B1, nz.B2, nz.C1, nz.C2, m2=ncon, p2=nmeas,
                                 axis_tol=axis_tol, hautus_tol=hautus_tol)
+    for side, what in (("stabilizability", "(A, B2) is stabilizable"),
+                       ("detectability", "(C2, A) is detectable")):
+        if margins.get(f"a1_{side}_margin") == 0.0 and margins.get("a1_unresolved", 0) > 0:
+            # every fixed mode lies within its rounding of the axis: whether A1 holds is
+            # decided by rounding, and so would be any controller found
+            raise AssumptionError(
+                "A1", f"whether {what} is not resolved in these coordinates: every mode that "
+                "no feedback moves lies within its rounding error of the imaginary axis; "
+                "remedy: give the plant in better-conditioned states, or check the inputs "
+                "and measurements")
+    alignment = None
+    if align:
+        nz, alignment, aligned = align_states(nz, side=align)
+        margins = {**margins, **aligned, "align_side": align if alignment else "none"}
     args = (nz.A, nz.B1, nz.B2, nz.C1, nz.C2, nz.D11)
     g_lb = parrott_bound(nz.D11, ncon, nmeas)
     log = []
@@ -187,7 +227,7 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
         hi, best = float(gamma_max), f
         feasible.append(f)
     elif bracket is not None:
-        lo, hi, best, feasible, widened = _check_bracket(bracket, g_lb, test)
+        lo, hi, best, feasible, widened = check_bracket(bracket, g_lb, test)
     else:
         g = _start_gamma(nz, g_lb)
         for k in range(max_expansions + 1):
@@ -201,7 +241,8 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
             g *= _EXPAND
         feasible.append(f)
     # bisection (geometric; while lo == 0, step down by the expansion factor), accelerated
-    # near the end by a safeguarded root model of the feasibility figures (see _predict_root)
+    # near the end by a safeguarded root model of the feasibility figures
+    # (bracket.predict_root)
     model_on = bool(accelerate)
     # a warm bracket is already narrow: the root model may place points from its start
     model_bracket = _MODEL_BRACKET if bracket is None or lo <= 0 else max(
@@ -210,7 +251,7 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
         g = np.sqrt(lo * hi) if lo > 0 else hi / _EXPAND
         aim = None
         if model_on and lo > 0 and hi < lo * (1.0 + model_bracket):
-            pred = _predict_root(feasible, lo, lo * (1.0 + 2.0 * model_bracket))
+            pred = predict_root(feasible, lo, lo * (1.0 + 2.0 * model_bracket))
             if pred is not None and lo < pred < hi:
                 if hi > pred * (1.0 + rtol):
                     aim, g = "above", pred * (1.0 + rtol / 3.0)
@@ -232,7 +273,7 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
                 model_on = False
     # the design gamma on a fixed grid: the bisection's path follows the last digits of every
     # feasibility figure (another CPU's BLAS takes another path), the grid point does not
-    lo, hi, best = _smallest_feasible_grid_point(lo, hi, best, test, rtol)
+    lo, hi, best = smallest_feasible_grid_point(lo, hi, best, test, rtol)
     # back-off ladder: the requested back-off first, then the 1-2-5 sequence above it (from
     # 1e-4) up to max_backoff, until the controller certifies (each failed rung is logged)
     ladder = [backoff]
@@ -245,7 +286,7 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
     for bo in ladder:
         try:
             out = _design_and_certify(A, B, C, D, nmeas, ncon, nz, args, best, hi, bo, g_lb,
-                                      tol, rtol, norm_rtol, log)
+                                      tol, rtol, norm_rtol, log, alignment)
         except CertificationError as exc:
             failure = exc
             log.append({"gamma": float(hi * (1.0 + bo)), "feasible": True, "design": True,
@@ -279,93 +320,15 @@ def synthesize(A, B, C, D, nmeas: int, ncon: int, *, gamma_max: float | None = N
             "log": log, "conditioning": cond}
 
 
-def gamma_grid_point(k: int, rtol: float) -> float:
-    """The ``k``-th point ``(1 + rtol)^k`` of the design-gamma grid (scalar libm ``exp`` and
-    ``log1p``: the same bits wherever the same ``k`` and ``rtol`` are given)."""
-    return math.exp(k * math.log1p(rtol))
-
-
-def _smallest_feasible_grid_point(lo, hi, best, test, rtol):
-    """The smallest feasible point of the grid :func:`gamma_grid_point` in a closed bracket.
-
-    The bisection ends with ``lo`` infeasible and ``hi`` feasible, ``hi <= lo (1 + rtol)``,
-    but where it ends depends on rounding: another CPU's kernels change the last digits of
-    the feasibility figures, the root model places its points elsewhere, and the central
-    controller at another ``hi`` is another controller (measured: 7.6e-5 apart on drag-free).
-    Between the grid points around ``lo`` and ``hi`` (at most two apart) this tests the inner
-    ones upwards; the first feasible one, or the outer upper one, is the design gamma. It is
-    the same on every machine unless a grid point lies within rounding of the optimum.
-    Feasibility is monotone in gamma, so the grid point below is infeasible: the bracket
-    stays certified. Costs one or two feasibility tests.
-
-    Returns
-    -------
-    (lo, hi, feasibility at hi)
-    """
-    if not (lo > 0 and np.isfinite(hi)):
-        return lo, hi, best
-    step = math.log1p(rtol)
-    k_lo, k_hi = math.floor(math.log(lo) / step), math.ceil(math.log(hi) / step)
-    while gamma_grid_point(k_lo, rtol) > lo:
-        k_lo -= 1
-    while gamma_grid_point(k_hi, rtol) < hi:
-        k_hi += 1
-    for k in range(k_lo + 1, k_hi + 1):
-        g = gamma_grid_point(k, rtol)
-        f = best if g == hi else test(g)
-        if f.feasible:
-            return max(lo, gamma_grid_point(k - 1, rtol)), g, f
-        lo = max(lo, g)
-    return lo, hi, best      # a non-monotone verdict at the grid: keep the bisection's end
-
-
-def _check_bracket(bracket, g_lb, test):
-    """Test a warm-start bracket's ends and widen a wrong end (see ``synthesize``).
-
-    Returns ``lo, hi, best, feasible, widened``: a certified infeasible lower end (a failed
-    test, or the Parrott bound), the feasible upper end, its test, the feasible tests made,
-    and how many times an end was moved. ``test`` bounds the work (``max_iter``).
-    """
-    try:
-        g_lo, g_hi = (float(g) for g in bracket)
-    except (TypeError, ValueError):
-        raise InputError("argument", "bracket", "two numbers (gamma_lo, gamma_hi)",
-                         bracket) from None
-    if not (np.isfinite(g_lo) and np.isfinite(g_hi) and 0 < g_lo < g_hi):
-        raise InputError("argument", "bracket", "two finite numbers 0 < gamma_lo < gamma_hi",
-                         bracket)
-    ratio = g_hi / g_lo
-    lo, feasible, widened = g_lb, [], 0
-    g, step = max(g_hi, g_lb * ratio), ratio
-    while True:                     # the upper end: moved up until a controller reaches it
-        f = test(g)
-        if f.feasible:
-            hi, best = g, f
-            feasible.append(f)
-            break
-        lo = max(lo, g)
-        g *= step
-        step *= step
-        widened += 1
-    if lo > g_lb:                   # the upper end was moved: its last failure is the lower end
-        return lo, hi, best, feasible, widened
-    g, step = g_lo, ratio
-    while g > g_lb and g < hi:      # the lower end: moved down until no controller reaches it
-        f = test(g)
-        if not f.feasible:
-            lo = g
-            break
-        hi, best = g, f
-        feasible.append(f)
-        g /= step
-        step *= step
-        widened += 1
-    return lo, hi, best, feasible, widened
-
-
 def _design_and_certify(A, B, C, D, nmeas, ncon, nz, args, best, hi, backoff, g_lb, tol, rtol,
-                        norm_rtol, log):
-    """Central controller at hi (1 + backoff), back to user coordinates, certified."""
+                        norm_rtol, log, alignment=None):
+    """Central controller at hi (1 + backoff), back to user coordinates, certified.
+
+    The certificate closes the loop with the user's plant; with an ``alignment`` its states
+    are first mapped to the aligned ones (compensated products, :mod:`.coordinates`), where
+    stability and the norm are computed to working accuracy. The closed loop returned is the
+    one in the user's states.
+    """
     g_design = hi * (1.0 + backoff)
     f = best
     if backoff > 0:
@@ -390,55 +353,31 @@ def _design_and_certify(A, B, C, D, nmeas, ncon, nz, args, best, hi, backoff, g_
     # the plant's state normalization never enters the controller: only the u and y maps
     # are undone
     Ak, Bk, Ck, Dk = unnormalize_controller(Ak, Bk, Ck, Dk, nz)
+    K = (Ak, Bk, Ck, Dk)
     try:
-        Acl, Bcl, Ccl, Dcl = lft((A, B, C, D), (Ak, Bk, Ck, Dk), n_control=ncon, n_measurement=nmeas)
+        Acl, Bcl, Ccl, Dcl = lft((A, B, C, D), K, n_control=ncon, n_measurement=nmeas)
+        cert = (Acl, Bcl, Ccl, Dcl) if alignment is None else lft(
+            (*alignment.plant(A, B, C), D), K, n_control=ncon, n_measurement=nmeas)
     except ValueError as exc:
         raise CertificationError(f"hinfsyn: {exc}") from None
-    # certification on the user's own data
-    if not is_stable(Acl):
-        lam = np.linalg.eigvals(Acl)
+    # certification on the user's own data. With an alignment the poles are computed in both
+    # state coordinates: the difference of the rightmost real parts measures their rounding,
+    # and a loop that is stable by less than _SPREAD times that is not certified
+    right = [np.linalg.eigvals(Ac).real.max() if Ac.size else -np.inf
+             for Ac in ((cert[0],) if alignment is None else (cert[0], Acl))]
+    spread = abs(right[0] - right[-1]) if np.isfinite(right[0]) else 0.0
+    if not (is_stable(cert[0]) and max(right) < -_SPREAD * spread):
         raise CertificationError(
             f"hinfsyn: the closed loop of the computed controller is unstable (largest real "
-            f"part of a pole {lam.real.max():.3g}); gamma_design={g_design:.6g}")
-    gam, wpk = linf_norm(Acl, Bcl, Ccl, Dcl, rtol=norm_rtol)
+            f"part of a pole {max(right):.3g}, rounding {spread:.2g}); "
+            f"gamma_design={g_design:.6g}")
+    gam, wpk = linf_norm(*cert, rtol=norm_rtol)
     if gam > g_design * (1.0 + rtol):
         raise CertificationError(
             f"hinfsyn: the closed-loop norm {gam:.6g} exceeds the design gamma {g_design:.6g} "
             f"by more than rtol={rtol:g}; the Riccati solutions are too ill conditioned "
             f"(rcond Z {kfig['rcond_Z']:.2e}); try a larger backoff")
     return Ak, Bk, Ck, Dk, Acl, Bcl, Ccl, Dcl, gam, wpk, g_design, f, kfig
-
-
-def _predict_root(feasible, lo, g_max):
-    """Predicted optimal gamma from the two smallest feasible tests below ``g_max``.
-
-    Near the optimum each feasibility figure that binds goes to zero regularly: the squared
-    distance of a Hamiltonian eigenvalue pair from the imaginary axis (two eigenvalues meet on
-    the axis: square-root behaviour), the reciprocal condition of U1 (the Riccati solution
-    grows like 1 / (gamma - gamma_opt)) and ``1 - rho(XY) / gamma^2``. Each is extrapolated
-    linearly to zero; the largest root in (lo, smallest feasible gamma) is returned (the
-    binding figure vanishes first), or None. The prediction only places test points; the
-    bracket always comes from actual tests.
-    """
-    near = sorted((f for f in feasible if f.gamma <= g_max), key=lambda f: f.gamma)
-    if len(near) < 2:
-        return None
-    f1, f2 = near[:2]
-    g1, g2 = f1.gamma, f2.gamma
-    roots = []
-    for key, power in (("x_axis_distance", 2), ("y_axis_distance", 2), ("x_rcond_U1", 1),
-                       ("y_rcond_U1", 1), ("coupling", 1)):
-        if key == "coupling":
-            v1 = 1.0 - f1.figures.get("rho_over_gamma2", np.nan)
-            v2 = 1.0 - f2.figures.get("rho_over_gamma2", np.nan)
-        else:
-            v1 = f1.figures.get(key, np.nan) ** power
-            v2 = f2.figures.get(key, np.nan) ** power
-        if np.isfinite(v1) and np.isfinite(v2) and v2 > v1 > 0:
-            r = g1 - v1 * (g2 - g1) / (v2 - v1)
-            if lo < r < g1:
-                roots.append(r)
-    return max(roots) if roots else None
 
 
 def _no_feasible_gamma(g, f, tests, margins) -> str:
@@ -518,7 +457,8 @@ def hinfsyn(P, nmeas: int | None = None, ncon: int | None = None, *,
         Bound on the number of feasibility tests.
     **tolerances
         ``max_backoff``, ``tol`` (:class:`~mgrs_design.hinf.riccati.Tolerances`),
-        ``rank_tol``, ``axis_tol``, ``hautus_tol``, ``norm_rtol``: see :func:`synthesize`.
+        ``rank_tol``, ``axis_tol``, ``hautus_tol``, ``norm_rtol``, ``align``: see
+        :func:`synthesize`.
 
     Returns
     -------
