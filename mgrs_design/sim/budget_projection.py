@@ -30,7 +30,7 @@ import numpy as np
 from . import noise as _noise
 from .budget_estimator import BudgetEstimator
 from .budget_sources import ENVIRONMENT_SOURCES, SOURCES, isolate
-from .environment import TruthEnvironment
+from .environment import make_environment
 from .truth import (TranslationCoupling, attitude_linear, orbit_rate, translational_linear,
                     with_first_order_lag, zoh)
 
@@ -256,8 +256,7 @@ def _project_environment(mission, truth, L, estimator, n, settle_index, src):
     fs = estimator.fs
     w_n = orbit_rate(mission.orbit.earth_mu_m3_s2, mission.orbit.radius_m)
     t = np.arange(n) / fs
-    env = TruthEnvironment(tr)
-    f_env, m_env = env.forces_lorf(t, w_n), env.torques_body(t, w_n)
+    f_env, m_env = make_environment(tr, mission.orbit).evaluate(t, w_n)
     m_s = mission.masses.satellite_kg
     nfft = 2 * n
     Fd = np.fft.rfft(-f_env / m_s, n=nfft, axis=0)

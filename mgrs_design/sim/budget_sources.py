@@ -39,4 +39,6 @@ def isolate(truth, source: str | None):
     for name, fields in _ENV_FIELDS.items():
         if name != source:
             kw.update({f: 0.0 for f in fields})
+    off = tuple(name for name in ENVIRONMENT_SOURCES if name != source)
+    kw["environment"] = replace(truth.environment, off=off)     # the model environment's terms
     return replace(truth, **kw), source == "quantization"

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["EnvironmentStandIn", "TruthEnvironment"]
+__all__ = ["EnvironmentStandIn", "TruthEnvironment", "make_environment"]
 
 
 @dataclass(frozen=True)
@@ -164,6 +164,10 @@ class TruthEnvironment:
         tot = w.sum(axis=1, keepdims=True)
         return np.where(tot > 0, w @ tr.panel_centroids_m / np.where(tot > 0, tot, 1.0), 0.0)
 
+    def evaluate(self, t: np.ndarray, n: float):
+        """``(forces_lorf, torques_body)`` at times ``t``."""
+        return self.forces_lorf(t, n), self.torques_body(t, n)
+
     def torques_body(self, t: np.ndarray, n: float) -> np.ndarray:
         """Magnetic + aerodynamic + radiation-pressure torques (N m), shape (len(t), 3)."""
         tr = self.truth
@@ -179,3 +183,14 @@ class TruthEnvironment:
         sun[:, 0] = np.sign(tr.srp_n) if tr.srp_n != 0 else 1.0
         out += np.cross(self.centre_of_pressure(sun), srp)
         return out
+
+
+def make_environment(truth, orbit):
+    """The truth's environment: :class:`~.environment_model.ModelEnvironment` (NRLMSIS, IGRF,
+    geometric Sun and shadow) or, with ``[environment] model = "standin"``, the periodic
+    :class:`TruthEnvironment`. Both answer ``evaluate(t, n) -> (forces_lorf, torques_body)``.
+    """
+    if truth.environment.model == "standin":
+        return TruthEnvironment(truth)
+    from .environment_model import ModelEnvironment
+    return ModelEnvironment(truth, orbit)

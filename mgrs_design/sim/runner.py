@@ -37,7 +37,7 @@ from typing import Any, Callable
 import numpy as np
 
 from . import noise as _noise
-from .environment import TruthEnvironment
+from .environment import make_environment
 from .loops import CompiledRun, Histories, LoopSetup, ReferenceRun, kernel_controllers
 from .spectra import welch_asd
 from .truth import (AttitudeRemainder, TranslationCoupling, attitude_linear,
@@ -285,7 +285,7 @@ def simulate(mission, truth, controllers: dict[str, LoopController], config_matr
     k_true = np.asarray(truth.stiffness_s2, dtype=float)
     bias = np.asarray(truth.bias_m_s2, dtype=float)
     r_eq = np.asarray(truth.r_eq_m, dtype=float)
-    env = TruthEnvironment(truth)
+    env = make_environment(truth, mission.orbit)
 
     total_s = opt.hours * 3600.0
     n_att = int(round(total_s / dt_a))
@@ -303,8 +303,7 @@ def simulate(mission, truth, controllers: dict[str, LoopController], config_matr
         truth.doss_floor_m_rthz, truth.doss_corner_hz, truth.doss_rise_exponent), 3)
     att_noise = _noise.white(rng, n_att, fs_a, truth.attitude_sensor_rad_rthz, 3)
     noise_wrench = thr_noise @ A_true.T                        # (n_df, 6), at the lag's output
-    f_env = env.forces_lorf(t_df, n)                           # LORF, rotated each step
-    m_env = env.torques_body(t_df, n)
+    f_env, m_env = env.evaluate(t_df, n)     # forces LORF (rotated each step), torques body
 
     # -- discrete truth at the drag-free step --------------------------------------------------
     A6, B6 = attitude_linear(n, J)

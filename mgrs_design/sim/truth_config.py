@@ -16,6 +16,7 @@ import numpy as np
 
 from ..config import Table, load_toml
 from ..errors import InputError
+from .environment_model import EnvironmentInputs
 
 __all__ = ["Truth", "load_truth", "default_truth_path", "NOISE_SOURCES", "scale_noise"]
 
@@ -64,6 +65,7 @@ class Truth:
     panel_areas_m2: np.ndarray
     panel_centroids_m: np.ndarray
     source: str = ""
+    environment: EnvironmentInputs = EnvironmentInputs()
 
     def scaled(self, factors: dict[str, float]) -> "Truth":
         """A copy with noise sources scaled (see :func:`scale_noise`)."""
@@ -162,9 +164,48 @@ def load_truth(path: str | Path | None = None) -> Truth:
     nn = np.linalg.norm(normals, axis=1)
     if np.any(~(nn > 0)):
         raise t.fail("normals", "non-zero vectors", normals.tolist())
+    env = _environment(top.table("environment")) if "environment" in top.data else \
+        EnvironmentInputs()
     top.done()
     return Truth(*thr, *errs, *doss, att, *tm, *drag, *rad, *mag, normals / nn[:, None], areas,
-                 cents, source=src)
+                 cents, source=src, environment=env)
+
+
+MODELS = ("nrlmsis", "standin")
+"""``[environment] model``: the model environment (default) or the periodic stand-in."""
+
+
+def _environment(t: Table) -> EnvironmentInputs:
+    """``[environment]``: which environment, and the model's epoch, activity and surfaces."""
+    model = t.string("model", choices=MODELS)
+    epoch = t.string("epoch")
+    try:
+        stamp = np.datetime64(epoch, "ms")
+    except ValueError:
+        stamp = None
+    if stamp is None or not np.datetime64("1950-01-01") <= stamp <= np.datetime64("2030-12-31"):
+        raise t.fail("epoch", "an ISO 8601 UTC time between 1950 and 2030 (the Sun formulae "
+                     "and the IGRF-14 coefficients)", epoch)
+    msis = t.number("msis_version", min=0.0, max=2.1)
+    if msis not in (0.0, 2.0, 2.1):
+        raise t.fail("msis_version", "0 (NRLMSISE-00), 2.0 or 2.1", msis)
+    env = EnvironmentInputs(
+        model=model, epoch=epoch, ltan_h=t.number("ltan_h", min=0.0, max=24.0),
+        f107=t.number("f107_sfu", min=50.0, max=400.0),
+        f107a=t.number("f107a_sfu", min=50.0, max=400.0), ap=t.number("ap", min=0.0, max=400.0),
+        msis_version=msis, grid_s=t.number("grid_s", positive=True, max=600.0),
+        drag_coefficient=t.number("drag_coefficient", min=0.0, max=5.0),
+        specular=t.number("specular", min=0.0, max=1.0),
+        diffuse=t.number("diffuse", min=0.0, max=1.0),
+        solar_flux_w_m2=t.number("solar_flux_w_m2", min=1000.0, max=1500.0),
+        albedo=t.number("albedo", min=0.0, max=1.0),
+        earth_ir_w_m2=t.number("earth_ir_w_m2", min=0.0, max=500.0),
+        dipole_am2=t.number("dipole_am2", nonnegative=True, max=100.0))
+    t.done()
+    if env.specular + env.diffuse > 1.0:
+        raise t.fail("diffuse", f"specular + diffuse <= 1 (found specular {env.specular:g})",
+                     env.diffuse)
+    return env
 
 
 def _matrix3(t: Table, key: str) -> np.ndarray:
