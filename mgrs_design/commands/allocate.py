@@ -11,6 +11,12 @@ with ``--json``, writes to stdout as JSON with keys ``configuration_matrix``, ``
   of the 64 vertices solve problem OPT within the rated maximum thrust of the mission file;
 * the median time of the warm-started allocator over seeded random wrenches inside the box.
 
+``--failed I`` (1-based thruster index, repeatable) also reports the box with those thrusters
+stuck at zero thrust: whether all 64 vertices stay feasible at the rated maximum and the
+smallest maximum thrust that makes them feasible (JSON ``failure``); ``--failures`` prints that
+for every single failure (JSON ``failures``: one row per thruster, ``thruster``, ``feasible``,
+``t_max_needed_uN``, ``vertices_feasible``; ``t_max_needed_uN`` null when no thrust suffices).
+
 ``--optimize`` also runs the CasADi/IPOPT layout optimization and reports the optimized
 smallest maximum thrust (the committed geometry is left unchanged); ``--figure PNG`` draws the
 layout in two views (like the paper's Fig. 17).
@@ -53,6 +59,11 @@ def register(subparsers) -> None:
                    help="seed (integer >= 0) of the random wrenches (default 0)")
     p.add_argument("--smoothing", type=nonnegative_float, default=0.1,
                    help="lambda (>= 0, in N/N) of the ||T - T_prev||_1 term (default 0.1)")
+    p.add_argument("--failed", type=int, action="append", default=[], metavar="I",
+                   help="thruster I (1-based) stuck at zero thrust (repeatable): is the box "
+                        "still feasible, and at which smallest t_max")
+    p.add_argument("--failures", action="store_true",
+                   help="the feasibility table of every single thruster failure")
     p.add_argument("--optimize", action="store_true",
                    help="also optimize the plume directions (CasADi + IPOPT) and report")
     p.add_argument("--figure", default=None, metavar="PNG",
@@ -91,8 +102,9 @@ def run(args) -> int:
 
 def _compute(args):
     from ..mission import load_mission
-    from ..thrusters import (Allocator, configuration_matrix, feasibility_report, load_geometry,
-                             optimize_layout, row_l1_norms, thruster_config)
+    from ..thrusters import (Allocator, configuration_matrix, failure_case, failure_table,
+                             feasibility_report, load_geometry, optimize_layout, row_l1_norms,
+                             thruster_config)
 
     if args.samples < 1:
         raise InputError("argument", "--samples", "an integer >= 1", args.samples)
@@ -135,6 +147,21 @@ def _compute(args):
         "vertices_feasible": report.vertices_feasible,
         "allocation_median_us": median_us,
     }
+    n_thr = A.shape[1]
+    for i in args.failed:
+        if not 1 <= i <= n_thr:
+            raise InputError("argument", "--failed", f"a thruster index in 1..{n_thr}", i)
+    if len(set(args.failed)) >= n_thr:
+        raise InputError("argument", "--failed", f"fewer than {n_thr} distinct thrusters",
+                         args.failed)
+    if args.failed:
+        out["failure"] = failure_case(A, env.lower, env.upper, th.min_thrust_n,
+                                      th.max_thrust_n, args.failed).as_dict()
+    if args.failures:
+        out["failures"] = [{"thruster": c.failed[0], "label": geometry.labels[c.failed[0] - 1],
+                            **c.as_dict()}
+                           for c in failure_table(A, env.lower, env.upper, th.min_thrust_n,
+                                                  th.max_thrust_n)]
     if args.optimize:
         res = optimize_layout(geometry, env.lower, env.upper, th.min_thrust_n)
         out["optimized_t_max_N"] = res.t_max_n
@@ -174,6 +201,17 @@ def _print(args, out, extra) -> int:
           f"{report.vertices_total}")
     print(f"allocation (lambda = {args.smoothing:g}): median {median_us:.1f} us over "
           f"{args.samples} random wrenches in the box (paper: ~100 us)")
+    def _case(c):
+        need = c["t_max_needed_uN"]
+        need = f"{need:.3f} uN" if need is not None else "none (the box is not spanned)"
+        return (f"{'feasible' if c['feasible'] else 'INFEASIBLE'} at the rated t_max "
+                f"({c['vertices_feasible']}/{c['vertices_total']} vertices); smallest t_max {need}")
+    if "failure" in out:
+        print(f"thrusters {out['failure']['failed']} at zero: {_case(out['failure'])}")
+    if "failures" in out:
+        print("single failures (thruster at zero thrust):")
+        for c in out["failures"]:
+            print(f"  {c['thruster']} ({c['label']}): {_case(c)}")
     if args.optimize:
         print(f"optimized plume directions (IPOPT {out['optimized_ipopt_status']}): smallest "
               f"t_max {out['optimized_t_max_N'] * 1e6:.3f} uN "

@@ -7,8 +7,8 @@ For the simulator: ``Allocator(load_thruster_config(), smoothing=lam).allocate(w
 from .geometry import (Cluster, ThrusterConfig, ThrusterGeometry, configuration_matrix,
                        configuration_matrix_from_arrays, default_geometry_path, load_geometry,
                        load_thruster_config, row_l1_norms, thruster_config)
-from .feasibility import (FeasibilityReport, box_vertices, feasibility_report, smallest_t_max,
-                          vertex_allocations)
+from .feasibility import (FailureCase, FeasibilityReport, box_vertices, failure_case,
+                          failure_table, feasibility_report, smallest_t_max, vertex_allocations)
 from .layout import LayoutResult, optimize_layout
 from .allocator import AllocationResult, Allocator
 
@@ -17,6 +17,6 @@ __all__ = [
     "configuration_matrix", "configuration_matrix_from_arrays", "row_l1_norms",
     "ThrusterConfig", "thruster_config", "load_thruster_config",
     "box_vertices", "smallest_t_max", "vertex_allocations", "FeasibilityReport",
-    "feasibility_report", "LayoutResult", "optimize_layout",
+    "feasibility_report", "FailureCase", "failure_case", "failure_table", "LayoutResult", "optimize_layout",
     "AllocationResult", "Allocator",
 ]

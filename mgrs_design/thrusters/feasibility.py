@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["box_vertices", "smallest_t_max", "vertex_allocations", "FeasibilityReport",
-           "feasibility_report", "wrench_scales"]
+           "feasibility_report", "wrench_scales", "FailureCase", "failure_case", "failure_table"]
 
 
 def box_vertices(lower, upper) -> np.ndarray:
@@ -185,3 +185,79 @@ def feasibility_report(config_matrix, lower, upper, t_min: float, t_max_limit: f
     feasible, _, _ = vertex_allocations(config_matrix, lower, upper, t_min, t_max_limit)
     return FeasibilityReport(float(t_min), t_max, float(t_max_limit), int(feasible.size),
                              int(feasible.sum()))
+
+
+# -- single and multiple thruster failures -------------------------------------------------------
+@dataclass(frozen=True)
+class FailureCase:
+    """Feasibility of the box with some thrusters stuck at zero thrust.
+
+    Attributes
+    ----------
+    failed : tuple of int
+        The failed thrusters, 1-based (the columns of A).
+    t_max_needed_n : float
+        Smallest maximum thrust of the remaining thrusters that makes every vertex feasible
+        (N); ``inf`` when none does (the remaining columns do not positively span the box).
+    t_max_limit_n : float
+        The rated maximum thrust (mission file).
+    vertices_feasible : int
+        Vertices that solve problem OPT at the rated maximum with the failed thrusters at 0.
+    vertices_total : int
+    """
+
+    failed: tuple[int, ...]
+    t_max_needed_n: float
+    t_max_limit_n: float
+    vertices_feasible: int
+    vertices_total: int
+
+    @property
+    def feasible(self) -> bool:
+        """Every vertex of the box is feasible at the rated maximum thrust."""
+        return self.vertices_feasible == self.vertices_total
+
+    def as_dict(self) -> dict:
+        t = self.t_max_needed_n
+        return {"failed": list(self.failed), "feasible": self.feasible,
+                "t_max_needed_uN": t * 1e6 if np.isfinite(t) else None,
+                "t_max_rated_uN": self.t_max_limit_n * 1e6,
+                "vertices_feasible": self.vertices_feasible,
+                "vertices_total": self.vertices_total}
+
+
+def failure_case(config_matrix, lower, upper, t_min: float, t_max_limit: float,
+                 failed) -> FailureCase:
+    """The box with thrusters ``failed`` (1-based) at zero thrust: their columns of A removed.
+
+    A thruster stuck at zero contributes nothing to ``A T``, and the bound ``t_min`` applies
+    to the working thrusters only, so the problems are :func:`smallest_t_max` and
+    :func:`vertex_allocations` on the remaining columns.
+
+    Raises
+    ------
+    ValueError
+        An index outside ``1 .. n`` or every thruster failed.
+    """
+    A = np.asarray(config_matrix, dtype=float)
+    n = A.shape[1]
+    failed = tuple(sorted({int(i) for i in failed}))
+    if any(not 1 <= i <= n for i in failed) or len(failed) >= n:
+        raise ValueError(f"failure_case: expected thruster indices in 1..{n} leaving one "
+                         f"working, found {list(failed)}")
+    keep = [j for j in range(n) if j + 1 not in failed]
+    A_k = A[:, keep]
+    if np.linalg.matrix_rank(A_k) < 6:
+        total = 2 ** 6
+        return FailureCase(failed, float("inf"), float(t_max_limit), 0, total)
+    t_need, _ = smallest_t_max(A_k, lower, upper, t_min)
+    ok, _, _ = vertex_allocations(A_k, lower, upper, t_min, t_max_limit)
+    return FailureCase(failed, t_need, float(t_max_limit), int(ok.sum()), int(ok.size))
+
+
+def failure_table(config_matrix, lower, upper, t_min: float, t_max_limit: float
+                  ) -> list[FailureCase]:
+    """:func:`failure_case` for every single failure, thruster 1 to n in order."""
+    n = np.asarray(config_matrix).shape[1]
+    return [failure_case(config_matrix, lower, upper, t_min, t_max_limit, (i,))
+            for i in range(1, n + 1)]
