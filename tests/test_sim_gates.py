@@ -82,6 +82,16 @@ def test_sec7_louder_truth_noise_fails_the_named_gate(capsys, tmp_path, nominal,
     assert nominal[1]["gates"][gate]["passed"] is True
 
 
+def test_nominal_run_reports_each_environment_model_with_version_and_inputs(nominal):
+    from importlib.metadata import version
+
+    env = nominal[1]["environment"]
+    assert env["model"] == "nrlmsis" and env["epoch_utc"] == "2024-12-21T00:00:00"
+    assert env["density"]["version"] == version("pymsis")
+    assert env["magnetic_field"]["version"] == version("ppigrf")
+    assert set(env["density"]["inputs"]) == {"f107_sfu", "f107a_sfu", "ap"}
+
+
 def test_paper_eq17_18_thruster_noise_fails_acceleration_at_the_budget_factor(
         capsys, tmp_path, mission, nominal):
     """Thruster noise reaches the residual acceleration ``f_dp + K r_c`` (the equation after
@@ -180,6 +190,10 @@ def test_sec7_spectral_gate_names_bin_and_refuses_a_line():
     (lambda s: s.replace("[doss]", "[doss]\nlevel = 3"), "[doss] level"),
     (lambda s: s.replace("eclipse_season = true", "eclipse_season = 1"),
      "[radiation] eclipse_season"),
+    (lambda s: s.replace('model = "nrlmsis"', 'model = "jacchia"'), "[environment] model"),
+    (lambda s: s.replace('epoch = "2024-12-21T00:00:00"', 'epoch = "2040-01-01"'),
+     "[environment] epoch"),
+    (lambda s: s.replace("f107_sfu = 190.0", "f107_sfu = 1900.0"), "[environment] f107_sfu"),
 ])
 def test_truth_file_bad_value_exits_2_with_one_line(capsys, tmp_path, edit, key):
     bad = tmp_path / "truth.toml"

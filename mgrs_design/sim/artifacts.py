@@ -141,6 +141,7 @@ def run_from_artifacts(mission, *, designs_dir: str | Path = "designs", kind: st
     summary["allocation_smoothing"] = smoothing
     summary["noise_scale"] = dict(sorted((noise_scale or {}).items()))
     summary["truth_file"] = truth.source
+    summary["environment"] = truth.environment.describe()
     timing["wall_time_s"] = wall
     timing["real_time_factor"] = opt.hours * 3600.0 / wall if wall > 0 else None
     files: dict[str, str | bytes] = {"summary.json": _dump(summary),
@@ -168,6 +169,15 @@ def summary_text(summary: dict, timing: dict) -> str:
         return "n/a" if v is None else format(v, spec)
     lines = [f"controller {summary['controller']}, {summary['hours']:g} h, seed {summary['seed']}"
              + (f", noise scaled {summary['noise_scale']}" if summary.get("noise_scale") else "")]
+    env = summary.get("environment") or {}
+    if env.get("model") == "nrlmsis":
+        d, b = env["density"], env["magnetic_field"]
+        lines.append(f"environment: {d['name']} (pymsis {d['version']}; F10.7 "
+                     f"{d['inputs']['f107_sfu']:g}, F10.7a {d['inputs']['f107a_sfu']:g}, Ap "
+                     f"{d['inputs']['ap']:g}), {b['name']} (ppigrf {b['version']}), epoch "
+                     f"{env['epoch_utc']} UTC, LTAN {env['ltan_h']:g} h")
+    elif env:
+        lines.append("environment: the periodic stand-in")
     if summary.get("diverged"):
         lines.append(f"DIVERGED: {summary['diverged']}")
     lines += [
