@@ -15,7 +15,8 @@ the NumPy reference allocator) is timed on a shorter run and reported per step.
 
 Run after ``make designs``:
 ``.venv/bin/python benchmarks/bench_sim.py [--hours H] [--controller json|c|both]
-[--reference-hours H] [--repeats N] [--designs DIR]``; each figure is the best of N repeats
+[--reference-hours H] [--repeats N] [--designs DIR] [--environment nrlmsis|standin]``
+(default: the truth file's environment, the model one); each figure is the best of N repeats
 (loop and anchor alike: the shared machine's load only ever adds time).
 """
 
@@ -106,10 +107,16 @@ def main(argv=None) -> int:
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--controller", choices=("json", "c", "both"), default="both")
     p.add_argument("--designs", default="designs")
+    p.add_argument("--environment", choices=("nrlmsis", "standin"), default=None,
+                   help="override weights/truth.toml [environment] model (speed comparison)")
     args = p.parse_args(argv)
 
     mission = load_mission()
     truth = load_truth()
+    if args.environment is not None:
+        from dataclasses import replace
+        truth = replace(truth, environment=replace(truth.environment, model=args.environment))
+    print(f"environment: {truth.environment.model}")
     cfg = thruster_config(load_geometry(), mission)
     for kind in (("json", "c") if args.controller == "both" else (args.controller,)):
         bench_one(kind, args, mission, truth, cfg)

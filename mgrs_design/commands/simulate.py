@@ -83,6 +83,16 @@ def register(subparsers) -> None:
     p.add_argument("--noise-scale", action="append", default=[], metavar="SOURCE=FACTOR",
                    help="scale one truth noise source's ASD (repeatable): doss, thruster, "
                         "attitude_sensor, direct")
+    p.add_argument("--fail-thruster", default=None, metavar="I@T",
+                   help="thruster I (1-based) stuck at zero thrust from T hours on; the report "
+                        "gives the gates before and after it (JSON phases)")
+    p.add_argument("--fail-detection", type=float, default=5.0, metavar="S",
+                   help="seconds from the failure until the allocator is told (default 5)")
+    p.add_argument("--outage", default=None, metavar="SENSOR@T+D",
+                   help="doss or star_tracker out from T hours for D hours (JSON phases)")
+    p.add_argument("--outage-mode", choices=("hold", "zero"), default="hold",
+                   help="during an outage the controller gets the last live measurement "
+                        "(hold, default) or zero")
     p.set_defaults(func=run)
 
 
@@ -111,6 +121,24 @@ def run(args) -> int:
             raise InputError("argument", "--allocation-stride", "1 (the allocator runs in the "
                              "loop at every drag-free step)", args.allocation_stride)
     noise_scale = _noise_scale(args.noise_scale)
+    failure = outage = None
+    if args.fail_thruster is not None or args.outage is not None:
+        from ..sim.faults import parse_failure, parse_outage
+        from ..thrusters.geometry import load_geometry
+        if not (args.fail_detection >= 0 and args.fail_detection < 3600.0 * args.hours):
+            raise InputError("argument", "--fail-detection", "seconds >= 0 within the run",
+                             args.fail_detection)
+        if args.fail_thruster is not None:
+            n_thr = len(load_geometry(thrusters).labels)
+            failure = parse_failure(args.fail_thruster, n_thr, args.fail_detection)
+            if failure.time_s >= 3600.0 * args.hours:
+                raise InputError("argument", "--fail-thruster", f"T within the run "
+                                 f"(< {args.hours:g} h)", args.fail_thruster)
+        if args.outage is not None:
+            outage = parse_outage(args.outage, args.outage_mode)
+            if outage.start_s >= 3600.0 * args.hours:
+                raise InputError("argument", "--outage", f"T within the run "
+                                 f"(< {args.hours:g} h)", args.outage)
     bar = None
     if sys.stderr.isatty():
         from tqdm import tqdm
@@ -133,7 +161,7 @@ def run(args) -> int:
             mission, designs_dir=designs, kind=args.controller, out_dir=out_dir,
             options=SimOptions(**kw), geometry_path=thrusters, root=root,
             figures=not args.no_figures, progress=progress, truth_path=truth_path,
-            noise_scale=noise_scale)
+            noise_scale=noise_scale, failure=failure, outage=outage)
     finally:
         if bar is not None:
             bar.close()

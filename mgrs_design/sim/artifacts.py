@@ -104,7 +104,8 @@ def run_from_artifacts(mission, *, designs_dir: str | Path = "designs", kind: st
                        root: str | Path = ".", figures: bool = True,
                        progress: Callable[[int, int], None] | None = None,
                        truth=None, truth_path: str | Path | None = None,
-                       noise_scale: dict[str, float] | None = None):
+                       noise_scale: dict[str, float] | None = None, failure=None,
+                       outage=None):
     """Load the artifacts, simulate, and write ``summary.json``, ``timing.json`` and figures.
 
     Files go to ``out_dir/<kind>/``. ``summary.json`` is byte-identical for the same inputs
@@ -113,7 +114,8 @@ def run_from_artifacts(mission, *, designs_dir: str | Path = "designs", kind: st
 
     The truth comes from ``truth`` (a :class:`~.truth_config.Truth`) or ``truth_path``
     (default ``weights/truth.toml``), its noise sources scaled by ``noise_scale``
-    (``{"doss": 10.0}``: what-if runs).
+    (``{"doss": 10.0}``: what-if runs). ``failure`` and ``outage`` (:mod:`.faults`) add a
+    single fault; the summary then holds ``faults`` and ``phases`` (:func:`.faults.phases`).
 
     Returns
     -------
@@ -135,9 +137,24 @@ def run_from_artifacts(mission, *, designs_dir: str | Path = "designs", kind: st
                                 np.random.default_rng([opt.seed, 1]))
     t0 = time.perf_counter()
     result = simulate(mission, truth, ctrls, cfg.matrix, true_matrix=A_true, options=opt,
-                      allocator=alloc, kind=kind, progress=progress)
+                      allocator=alloc, kind=kind, progress=progress, failure=failure,
+                      outage=outage)
     wall = time.perf_counter() - t0
     summary, timing = summarize(result, mission)
+    if failure is not None or outage is not None:
+        from dataclasses import asdict
+
+        from .faults import phases
+        events = []
+        if failure is not None:
+            events.append((f"thruster {failure.index} failure", failure.time_s, None))
+        if outage is not None:
+            events.append((f"{outage.sensor} outage", outage.start_s,
+                           outage.start_s + outage.duration_s))
+        events.sort(key=lambda e: e[1])
+        summary["faults"] = {"thruster_failure": asdict(failure) if failure else None,
+                             "outage": asdict(outage) if outage else None}
+        summary["phases"] = phases(result, mission, events)
     summary["allocation_smoothing"] = smoothing
     summary["noise_scale"] = dict(sorted((noise_scale or {}).items()))
     summary["truth_file"] = truth.source

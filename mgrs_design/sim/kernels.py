@@ -230,8 +230,8 @@ def _q(v, quantize):
 
 @njit(cache=True)
 def run_steps(k0, k1, resume, ratio, quantize, ctl_df, ctl_p, ctl_ry, alloc, clock, ts,
-              doss, att_noise, noise_wrench, f_env, m_env, f_dp, par, truth_mats, A_true_T,
-              xa, xt, m_cmd, wrench, pending, r_hist, s_hist, rates, u_df, u_att, thrust, feas,
+              doss, att_noise, noise_wrench, f_env, m_env, f_dp, outage, par, truth_mats,
+              A_true_T, xa, xt, m_cmd, wrench, pending, held, r_hist, s_hist, rates, u_df, u_att, thrust, feas,
               sat, times):
     """Steps ``k0 .. k1 - 1`` of the loop (see the module notes); returns ``(k, status)``.
 
@@ -239,7 +239,9 @@ def run_steps(k0, k1, resume, ratio, quantize, ctl_df, ctl_p, ctl_ry, alloc, clo
     a30, a41, a45, a54, m_inv * bias (3), r_eq (3)]``; ``truth_mats`` the transposed
     ``(Phi_a, Ga_cmd, Ga_dir, Ga_g, Phi_t, Gt_cmd, Gt_dir)``. With ``resume``, step ``k0``'s
     controllers and allocation are already done and ``pending = [thrust (n); feasible;
-    seconds]`` holds the allocation's answer.
+    seconds]`` holds the allocation's answer. ``outage[k] = [doss, star tracker]`` is 0 for a
+    live measurement, 1 to hold the last live one (kept in ``held = [doss (3), attitude (3)]``)
+    and 2 to give the controller zero.
     """
     m_s, q_torque, q_force, q_thr = par[0], par[1], par[2], par[3]
     t_min, t_max = par[4], par[5]
@@ -275,8 +277,15 @@ def run_steps(k0, k1, resume, ratio, quantize, ctl_df, ctl_p, ctl_ry, alloc, clo
         if not (resume and k == k0):
             if k % ratio == 0:
                 j = k // ratio
+                mode = outage[k, 1]
                 for i in range(3):
-                    y3[i] = xa[i] + att_noise[j, i]
+                    if mode == 0.0:
+                        y3[i] = xa[i] + att_noise[j, i]
+                        held[3 + i] = y3[i]
+                    elif mode == 1.0:
+                        y3[i] = held[3 + i]
+                    else:
+                        y3[i] = 0.0
                 y1[0] = y3[0]
                 _ctl_step(ctl_p, y1, u1)
                 y2[0], y2[1] = y3[1], y3[2]
@@ -285,8 +294,15 @@ def run_steps(k0, k1, resume, ratio, quantize, ctl_df, ctl_p, ctl_ry, alloc, clo
                 for i in range(3):
                     m_cmd[i] = _q(m_cmd[i] / q_torque, quantize) * q_torque
                     u_att[j, i] = m_cmd[i]
+            mode = outage[k, 0]
             for i in range(3):
-                y3[i] = xt[i] + doss[k, i]
+                if mode == 0.0:
+                    y3[i] = xt[i] + doss[k, i]
+                    held[i] = y3[i]
+                elif mode == 1.0:
+                    y3[i] = held[i]
+                else:
+                    y3[i] = 0.0
             _ctl_step(ctl_df, y3, u3)
             for i in range(3):
                 f_cmd = -m_s * _q(u3[i] * c_force, quantize) * d_force   # F_c = -m_s u_T

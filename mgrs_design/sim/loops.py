@@ -61,7 +61,7 @@ class LoopSetup:
     mats: tuple            # (Phi_a, Ga_cmd, Ga_dir, Ga_g, Phi_t, Gt_cmd, Gt_dir)
     remainder: Any         # truth.AttitudeRemainder
     coupling: Any          # truth.TranslationCoupling
-    signals: tuple         # (doss, att_noise, noise_wrench, f_env, m_env, f_dp)
+    signals: tuple         # (doss, att_noise, noise_wrench, f_env, m_env, f_dp, outage)
 
 
 class ReferenceRun:
@@ -74,12 +74,23 @@ class ReferenceRun:
         self.xt = np.zeros(9)
         self.m_cmd = np.zeros(3)
         self.wrench = np.zeros(6)
+        self.held = np.zeros(6)
+
+    def fail_thruster(self, i: int) -> None:
+        """Thruster ``i`` (0-based) realizes no thrust from the next step on (the truth)."""
+        self.L.A_true = self.L.A_true.copy()
+        self.L.A_true[:, i] = 0.0
+
+    def set_allocator(self, allocator) -> None:
+        """The allocator used from the next step on (told of a failure)."""
+        self.allocator = allocator
 
     def steps(self, k0: int, k1: int):
         L, h = self.L, self.h
         mv = _k.ordered_matvec
         Phi_a, Ga_cmd, Ga_dir, Ga_g, Phi_t, Gt_cmd, Gt_dir = L.mats
-        doss, att_noise, noise_wrench, f_env, m_env, f_dp = L.signals
+        doss, att_noise, noise_wrench, f_env, m_env, f_dp, outage = L.signals
+        held = self.held
         m_s, q_force, q_torque, q_thr = L.m_s, L.q_force, L.q_torque, L.q_thr
         rint = np.rint if L.quantize else (lambda v: v)
         xa, xt, m_cmd, wrench = self.xa, self.xt, self.m_cmd, self.wrench
@@ -89,12 +100,21 @@ class ReferenceRun:
                 # controllers: attitude at its rate (held in between), drag-free every step
                 if k % L.ratio == 0:
                     j = k // L.ratio
-                    y = xa[:3] + att_noise[j]
+                    if outage[k, 1] == 0.0:
+                        y = xa[:3] + att_noise[j]
+                        held[3:] = y
+                    else:
+                        y = held[3:].copy() if outage[k, 1] == 1.0 else np.zeros(3)
                     m_cmd[:1] = self.step_p(y[:1])
                     m_cmd[1:] = self.step_ry(y[1:])
                     m_cmd[:] = rint(m_cmd / q_torque) * q_torque
                     h.u_att[j] = m_cmd
-                u = self.step_df(xt[:3] + doss[k])
+                if outage[k, 0] == 0.0:
+                    y = xt[:3] + doss[k]
+                    held[:3] = y
+                else:
+                    y = held[:3].copy() if outage[k, 0] == 1.0 else np.zeros(3)
+                u = self.step_df(y)
                 f_cmd = -m_s * rint(u * (m_s / q_force)) * (q_force / m_s)  # F_c = -m_s u_T
                 h.u_df[k] = -f_cmd / m_s
                 wrench[:3] = f_cmd
@@ -166,7 +186,7 @@ class CompiledRun:
         self.par = np.array([L.m_s, L.q_torque, L.q_force, L.q_thr, L.t_min, L.t_max, L.n,
                              jx, jy, jz, *a, *L.const_in, *L.r_eq], dtype=float)
         self.mats = tuple(np.ascontiguousarray(np.asarray(M, dtype=float).T) for M in L.mats)
-        self.A_true_T = np.ascontiguousarray(L.A_true.T)
+        self.A_true_T = np.array(L.A_true.T, order="C")     # own copy: fail_thruster edits it
         self.signals = tuple(np.ascontiguousarray(x, dtype=float) for x in L.signals)
         self.L = L
         self.xa = np.zeros(9)
@@ -175,6 +195,16 @@ class CompiledRun:
         self.wrench = np.zeros(6)
         n_thr = L.A_true.shape[1]
         self.pending = np.zeros(n_thr + 2)
+        self.held = np.zeros(6)
+
+    def fail_thruster(self, i: int) -> None:
+        """Thruster ``i`` (0-based) realizes no thrust from the next step on (the truth)."""
+        self.A_true_T[i, :] = 0.0
+
+    def set_allocator(self, allocator) -> None:
+        """The allocator used from the next step on (told of a failure)."""
+        self.allocator = allocator
+        self.alloc = allocator.kernel_state
 
     def steps(self, k0: int, k1: int):
         import time
@@ -185,8 +215,8 @@ class CompiledRun:
             k, status = _k.run_steps(
                 k, k1, resume, L.ratio, L.quantize, *self.ctl, self.alloc, *self.clock,
                 *self.signals, self.par, self.mats, self.A_true_T, self.xa, self.xt,
-                self.m_cmd, self.wrench, self.pending, h.r, h.s, h.rates, h.u_df, h.u_att, h.thrust,
-                h.feas, h.sat, h.times)
+                self.m_cmd, self.wrench, self.pending, self.held, h.r, h.s, h.rates, h.u_df,
+                h.u_att, h.thrust, h.feas, h.sat, h.times)
             resume = False
             if status == _k.ALLOC_NOT_FINITE:
                 raise ValueError(f"wrench must be 6 finite numbers, got {self.wrench!r}")

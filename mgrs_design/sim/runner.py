@@ -208,7 +208,8 @@ def true_configuration(positions, plumes, center_of_mass, truth, rng) -> np.ndar
 def simulate(mission, truth, controllers: dict[str, LoopController], config_matrix, *,
              true_matrix=None, options: SimOptions | None = None, allocator: Any = None,
              kind: str = "json", progress: Callable[[int, int], None] | None = None,
-             dt_rtol: float = 1e-9, compiled: bool = True) -> SimResult:
+             dt_rtol: float = 1e-9, compiled: bool = True, failure=None,
+             outage=None) -> SimResult:
     """Run the closed-loop validation simulation of Sec. 7.
 
     Parameters
@@ -242,6 +243,12 @@ def simulate(mission, truth, controllers: dict[str, LoopController], config_matr
         artifact.steppers.CStepper`) and the allocator is None or a compiled
         :class:`~mgrs_design.thrusters.allocator.Allocator`; otherwise, or with False, the
         NumPy reference loop. ``result.extra["loop"]`` says which ran.
+    failure : ThrusterFailure, optional
+        A thruster stuck at zero from a time on, the allocator told after a detection delay
+        (:mod:`.faults`).
+    outage : SensorOutage, optional
+        A DOSS or star-tracker outage (:mod:`.faults`): the controller gets the last live
+        measurement (``hold``) or zero for its duration.
 
     Returns
     -------
@@ -303,6 +310,22 @@ def simulate(mission, truth, controllers: dict[str, LoopController], config_matr
         truth.doss_floor_m_rthz, truth.doss_corner_hz, truth.doss_rise_exponent), 3)
     att_noise = _noise.white(rng, n_att, fs_a, truth.attitude_sensor_rad_rthz, 3)
     noise_wrench = thr_noise @ A_true.T                        # (n_df, 6), at the lag's output
+    k_fail = k_detect = n_df
+    if failure is not None:
+        i_fail = int(failure.index) - 1
+        if not 0 <= i_fail < n_thr:
+            raise ValueError(f"simulate: failed thruster {failure.index} outside 1..{n_thr}")
+        k_fail = min(n_df, int(np.ceil(failure.time_s / dt_d - dt_rtol)))
+        k_detect = min(n_df, k_fail + int(round(failure.detection_s / dt_d)))
+        dead = A_true.copy()
+        dead[:, i_fail] = 0.0                                  # no thrust, no thrust noise
+        noise_wrench[k_fail:] = thr_noise[k_fail:] @ dead.T
+    outage_modes = np.zeros((n_df, 2))
+    if outage is not None:
+        col = {"doss": 0, "star_tracker": 1}[outage.sensor]
+        o0 = min(n_df, int(np.ceil(outage.start_s / dt_d - dt_rtol)))
+        o1 = min(n_df, int(np.ceil((outage.start_s + outage.duration_s) / dt_d - dt_rtol)))
+        outage_modes[o0:o1, col] = 1.0 if outage.mode == "hold" else 2.0
     f_env, m_env = env.evaluate(t_df, n)     # forces LORF (rotated each step), torques body
 
     # -- discrete truth at the drag-free step --------------------------------------------------
@@ -333,15 +356,26 @@ def simulate(mission, truth, controllers: dict[str, LoopController], config_matr
                  q_force=q_force, q_thr=q_thr, t_min=t_min, t_max=t_max, n=n, J=J,
                  const_in=const_in, r_eq=r_eq, A_true=A_true, mats=(Phi_a, Ga_cmd, Ga_dir, Ga_g,
                  Phi_t, Gt_cmd, Gt_dir), remainder=remainder, coupling=coupling,
-                 signals=(doss, att_noise, noise_wrench, f_env, m_env, f_dp))
+                 signals=(doss, att_noise, noise_wrench, f_env, m_env, f_dp, outage_modes))
     kernel = kernel_controllers(steppers, allocator) if compiled else None
     run = (CompiledRun(loop, kernel, allocator, h) if kernel is not None
            else ReferenceRun(loop, steppers, allocator, h))
+    events = [] if failure is None else [(k_fail, "fail"), (k_detect, "detect")]
     diverged = ""
     try:
         for k0 in range(0, n_df, opt.check_every):
             k1 = min(n_df, k0 + opt.check_every)
-            xa, xt = run.steps(k0, k1)
+            a = k0
+            for ke, what in events:              # faults take effect at their own step
+                if a <= ke < k1:
+                    if ke > a:
+                        run.steps(a, ke)
+                        a = ke
+                    if what == "fail":
+                        run.fail_thruster(i_fail)
+                    elif allocator is not None:
+                        run.set_allocator(_told_of_failure(allocator, i_fail))
+            xa, xt = run.steps(a, k1) if a < k1 else (run.xa, run.xt)
             k = k1 - 1
             t_now = k * dt_d
             if not (np.all(np.isfinite(xa[:3])) and np.max(np.abs(xa[:3])) <= opt.angle_limit_rad):
@@ -368,9 +402,25 @@ def simulate(mission, truth, controllers: dict[str, LoopController], config_matr
                     t_min_n=t_min, t_max_n=t_max, diverged=diverged,
                     extra={"truth_orbit_rate_rad_s": n, "fs_drag_free_hz": fs_d,
                            "settle_index": int(opt.settle_fraction * n_df),
-                           "loop": "compiled" if kernel is not None else "numpy"})
+                           "loop": "compiled" if kernel is not None else "numpy",
+                           "fail_step": k_fail if failure is not None else None,
+                           "detect_step": k_detect if failure is not None else None})
     if not diverged:
         out.freq, out.residual_asd = welch_asd(
             residual[out.extra["settle_index"]:], fs_d, segments=opt.welch_segments,
             overlap=WELCH_OVERLAP, window=WELCH_WINDOW)
     return out
+
+
+def _told_of_failure(allocator, i: int):
+    """A new allocator like ``allocator`` whose matrix has thruster ``i``'s column zeroed: it
+    no longer relies on that thruster (its LP value sits at ``t_min`` and produces nothing)."""
+    from dataclasses import replace
+
+    from ..thrusters.allocator import Allocator
+
+    cfg = allocator.config
+    A = np.array(cfg.matrix, dtype=float)
+    A[:, i] = 0.0
+    return Allocator(replace(cfg, matrix=A), smoothing=allocator.smoothing,
+                     compiled=allocator.compiled)
