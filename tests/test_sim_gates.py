@@ -98,7 +98,10 @@ def test_paper_eq17_18_thruster_noise_fails_acceleration_at_the_budget_factor(
     eq. 17) only through ``K r_c``: the closed-loop budget projection of the truth gives the
     factor at which it fails the 1e-12 gate, and a simulation at that factor (rounded up to a
     multiple of ten) fails the named gate. x10 fails eq. (18) (the test
-    above) but cannot fail the acceleration: the projection keeps it well under the bound."""
+    above) but cannot fail the acceleration: the projection keeps it well under the bound.
+    Both sides of the line: the factor sized to fail is within 3 dB of the projected
+    threshold, and at the largest factor whose chance of a false failure is at most 1 %
+    (the chi-square union bound over the in-band bins and axes) the gate passes."""
     import math
 
     from mgrs_design.sim import budget as B
@@ -133,6 +136,23 @@ def test_paper_eq17_18_thruster_noise_fails_acceleration_at_the_budget_factor(
     assert rc["threshold"] < 10.0 < acc["threshold"]
     assert B.projected_ratio(proj, "thruster", "residual", req["residual"], band, 10.0) < 1.0
     assert acc["miss_probability_at_sized"] <= 0.01
+    assert acc["threshold"] <= acc["sized"] <= math.sqrt(2.0) * acc["threshold"]   # 3 dB
+    # the passing side, sized here from the projected shares with SciPy's chi-square
+    from scipy.stats import chi2
+    mask = band_mask(proj["f_hz"], band)
+    p_s = proj["thruster"]["residual"][mask] ** 2
+    p_o = sum(proj[k]["residual"][mask] ** 2 for k in B.SOURCES if k != "thruster")
+    dof = np.asarray(nu, dtype=float).reshape(-1, 1)
+
+    def false_fail(F):
+        return float(chi2.sf(dof * req["residual"] ** 2 / (p_o + F * F * p_s), dof).sum())
+    lo, hi = 0.0, acc["threshold"]
+    for _ in range(60):                  # bisection to 1e-18 of the threshold
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if false_fail(mid) <= 0.01 else (lo, mid)
+    if lo > 1.0:
+        code, s = _simulate(capsys, tmp_path, "--noise-scale", f"thruster={lo:.6g}")
+        assert s["gates"]["residual_acceleration"]["passed"] is True
     factor = 10 * math.ceil(acc["sized"] / 10.0)
     code, s = _simulate(capsys, tmp_path, "--noise-scale", f"thruster={factor}")
     assert code == 1 and s["noise_scale"] == {"thruster": float(factor)}
