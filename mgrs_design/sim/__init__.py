@@ -4,8 +4,10 @@ It imports :mod:`mgrs_design.artifact` (reader, C-header helper), :mod:`mgrs_des
 :mod:`mgrs_design.config`, :mod:`mgrs_design.errors` and :mod:`mgrs_design.thrusters`
 (allocator, geometry), never the synthesis code (``hinf``, ``shaping``, ``interconnect``,
 ``design``, ``analysis``, ``robust``, ``models``); ``tests/test_sim_boundary.py`` enforces it.
-It has its own truth model (:mod:`.truth`), environment stand-ins (:mod:`.environment`), noise
-shaping (:mod:`.noise`) and Welch spectra (:mod:`.spectra`). See ``docs/validation.md``.
+It has its own truth model (:mod:`.truth`), its environment (:mod:`.environment_model`: NRLMSIS,
+IGRF and the orbit geometry of :mod:`.orbit_geometry`; the periodic stand-ins of
+:mod:`.environment`), single faults (:mod:`.faults`), noise shaping (:mod:`.noise`) and Welch
+spectra (:mod:`.spectra`). See ``docs/validation.md``.
 """
 
 from .environment import EnvironmentStandIn, TruthEnvironment

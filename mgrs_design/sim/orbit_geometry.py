@@ -14,7 +14,9 @@ Used by the model environment (:mod:`.environment_model`); vectorized over times
 - Earth rotation: the Earth rotation angle of the IERS Conventions (2010), eq. (5.15), with
   UT1 = UTC (|UT1 - UTC| < 0.9 s: 0.004 deg of longitude).
 - The Sun: the low-precision formulae of the Astronomical Almanac (Sec. C5; 0.01 deg from
-  1950 to 2050), in the mean equator and equinox of date, the same frame as the orbit.
+  1950 to 2050), in the mean equator and equinox of date, the same frame as the orbit. The
+  equation of the origins between that equinox and the Earth rotation angle's origin (0.3 deg
+  in 2024) is neglected: it shifts the Earth-fixed longitudes of density and field by 0.3 deg.
 - The shadow: the conical model of Montenbruck & Gill, *Satellite Orbits* (2000), Sec. 3.4.2,
   eq. (3.85)-(3.87): the sunlit fraction of the solar disc seen past a spherical Earth,
   0 in umbra, between 0 and 1 in penumbra, 1 in sunlight.

@@ -11,9 +11,11 @@ One loop at the drag-free rate (10 Hz), see ``docs/validation.md``:
 
 1. Every exogenous signal is generated up front from one seeded generator (vectorized):
    per-thruster coloured thrust noise, coloured DOSS noise, attitude-sensor noise, f_dp, the
-   truth environment (drag with orbit and solar activity, SRP through eclipses, ERP, magnetic,
-   aerodynamic and radiation torques of a panel model) and the thrusters' scale-factor and
-   misalignment errors (the allocator does not know them).
+   truth environment along the orbit (:func:`~.environment.make_environment`: NRLMSIS drag,
+   SRP through umbra and penumbra, ERP, the IGRF magnetic torque, the aerodynamic and
+   radiation torques of a panel model; or the periodic stand-in) and the thrusters'
+   scale-factor and misalignment errors (the allocator does not know them). A thruster
+   failure or a sensor outage (:mod:`.faults`) takes effect at its own step.
 2. Every step: the drag-free controller (and, every second step, the attitude controllers)
    command a force and a torque; the allocator turns the wrench into thrusts, each thruster
    quantized at its resolution and saturated at its bounds; the *realized* wrench of the true
