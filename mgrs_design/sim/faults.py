@@ -130,7 +130,7 @@ def phases(result, mission, events: list[tuple[str, float, float | None]]) -> li
     -------
     list of dict
         One phase before the first fault (from the settle cut), one during each fault with an
-        end, one after: ``name``, ``t_start_h``, ``t_end_h``, the peaks (:func:`_peaks`), the
+        end, one after; consecutive (each ends where the next begins): ``name``, ``t_start_h``, ``t_end_h``, the peaks (:func:`_peaks`), the
         spectral gates where the phase is long enough for the estimator (else ``gates:
         null``), and for the phases after a fault ``recovery_s`` against the peaks before it.
     """
@@ -146,6 +146,10 @@ def phases(result, mission, events: list[tuple[str, float, float | None]]) -> li
                      int(np.ceil(a / dt)), n if b is None else min(n, int(np.ceil(b / dt)))))
         if b is not None:
             cuts.append((f"after {name}", min(n, int(np.ceil(b / dt))), n))
+    cuts.sort(key=lambda c: c[1])
+    # consecutive phases: each ends where the next begins (two faults: failure, then outage)
+    cuts = [(name, a, min(b, cuts[i + 1][1]) if i + 1 < len(cuts) else b)
+            for i, (name, a, b) in enumerate(cuts)]
     spans = [("before", k_settle, cuts[0][1] if cuts else n)] + cuts
     band_lo = mission.requirements.band_hz[0]
     min_len = int(np.ceil(2.0 / band_lo / dt))         # three Welch segments at the band edge
