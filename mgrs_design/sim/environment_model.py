@@ -230,11 +230,14 @@ class ModelEnvironment:
         t = np.asarray(t, dtype=float)
         grid = self._grid(t)
         g = self.terms_at(grid, sunlit=True)
-        lerp = lambda y: np.stack([np.interp(t, grid, y[:, i])           # noqa: E731
-                                   for i in range(y.shape[1])], axis=1)
+        def lerp(y):
+            out = np.empty((t.size, y.shape[1]))
+            for i in range(y.shape[1]):
+                out[:, i] = np.interp(t, grid, y[:, i])
+            return out
         res = {k: (lerp(g[k][0]), lerp(g[k][1])) for k in ENVIRONMENT_TERMS}
-        r, _, _ = og.circular_orbit(t, radius_m=self.radius, mu=self.mu,
-                                    inclination_rad=self.inclination, raan0_rad=self.raan0)
+        r = og.circular_position(t, radius_m=self.radius, mu=self.mu,
+                                 inclination_rad=self.inclination, raan0_rad=self.raan0)
         sun = lerp(og.sun_position_eci(og.julian_date(self.epoch, grid)))
         nu = og.shadow_fraction(r, sun, self.earth_radius)
         f, q = res["srp"]

@@ -28,6 +28,7 @@ import numpy as np
 
 __all__ = ["J2_EARTH", "EARTH_ROTATION_RAD_S", "AU_M", "SUN_RADIUS_M", "sun_synchronous_inclination",
            "julian_date", "earth_rotation_angle", "sun_position_eci", "circular_orbit",
+           "circular_position",
            "shadow_fraction", "cylinder_eclipse_fraction"]
 
 J2_EARTH = 1.08262668e-3
@@ -81,6 +82,22 @@ def sun_position_eci(jd) -> np.ndarray:
     R = (1.00014 - 0.01671 * np.cos(g) - 0.00014 * np.cos(2.0 * g)) * AU_M
     return np.stack([R * np.cos(lam), R * np.cos(eps) * np.sin(lam),
                      R * np.sin(eps) * np.sin(lam)], axis=1)
+
+
+def circular_position(t_s, *, radius_m: float, mu: float, inclination_rad: float,
+                      raan0_rad: float) -> np.ndarray:
+    """Positions (m, ECI) of :func:`circular_orbit` alone, shape (k, 3) (the per-step path)."""
+    t = np.atleast_1d(np.asarray(t_s, dtype=float))
+    u = np.sqrt(mu / radius_m**3) * t
+    raan = raan0_rad + 2.0 * np.pi / _TROPICAL_YEAR_S * t
+    ci, si = np.cos(inclination_rad), np.sin(inclination_rad)
+    cO, sO = np.cos(raan), np.sin(raan)
+    cu, su = np.cos(u), np.sin(u)
+    r = np.empty((t.size, 3))
+    r[:, 0] = radius_m * (cO * cu - sO * su * ci)
+    r[:, 1] = radius_m * (sO * cu + cO * su * ci)
+    r[:, 2] = radius_m * (su * si)
+    return r
 
 
 def circular_orbit(t_s, *, radius_m: float, mu: float, inclination_rad: float,
