@@ -1,5 +1,7 @@
 """``mgrs-design simulate [--hours H] [--seed S] [--controller json|c] [--json] [--root DIR]
-[--out DIR]``: the closed-loop validation of Sec. 7 on the exported artifacts.
+[--out DIR] [--fail-thruster I@T] [--outage SENSOR@T+D]``: the closed-loop validation of
+Sec. 7 on the exported artifacts, optionally with one thruster stuck at zero or a DOSS or
+star-tracker outage (``sim/faults.py``; the summary then holds ``faults`` and ``phases``).
 
 Reads only ``designs/*.json`` (or, with ``--controller c``, the compiled ``designs/*.h`` checked
 against them) of the project folder (``--root DIR``, else the nearest parent holding
