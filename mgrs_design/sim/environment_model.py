@@ -7,8 +7,7 @@ activity given in that file (never downloaded):
 - **Drag**: mass density from NRLMSIS (``pymsis``; version 2.1 by default, or 0 for
   NRLMSISE-00, the paper's model) at the geodetic position, with F10.7, its 81-day mean and
   Ap as given; the flow relative to an atmosphere co-rotating with the Earth
-  (``v - omega_E x r``; no winds: the horizontal wind model HWM is not carried by a maintained
-  package); the flat-plate panels of ``[panels]``, each facing the flow pushed by
+  (``v - omega_E x r``; no winds: the HWM packages on PyPI were last released in 2017-2018); the flat-plate panels of ``[panels]``, each facing the flow pushed by
   ``-1/2 rho |v_rel|^2 C_D A (n . v_hat) v_hat`` at its centroid (the aerodynamic torque).
 - **Solar radiation pressure**: the Sun from the Astronomical Almanac formulae, its flux
   ``solar_flux_w_m2 (1 AU / d)^2`` times the conical shadow function (umbra and penumbra), on
