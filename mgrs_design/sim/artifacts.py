@@ -112,7 +112,8 @@ def run_from_artifacts(mission, *, designs_dir: str | Path = "designs", kind: st
                        root: str | Path = ".", figures: bool = True,
                        progress: Callable[[int, int], None] | None = None,
                        truth=None, truth_path: str | Path | None = None,
-                       noise_scale: dict[str, float] | None = None):
+                       noise_scale: dict[str, float] | None = None, failure=None,
+                       outage=None):
     """Load the artifacts, simulate, and write ``summary.json``, ``timing.json`` and figures.
 
     Files go to ``out_dir/<kind>/``. ``summary.json`` is byte-identical for the same inputs
@@ -121,7 +122,8 @@ def run_from_artifacts(mission, *, designs_dir: str | Path = "designs", kind: st
 
     The truth comes from ``truth`` (a :class:`~.truth_config.Truth`) or ``truth_path``
     (default ``weights/truth.toml``), its noise sources scaled by ``noise_scale``
-    (``{"doss": 10.0}``: what-if runs).
+    (``{"doss": 10.0}``: what-if runs). ``failure`` and ``outage`` (:mod:`.faults`) add a
+    single fault; the summary then holds ``faults`` and ``phases`` (:func:`.faults.phases`).
 
     Returns
     -------
@@ -144,12 +146,28 @@ def run_from_artifacts(mission, *, designs_dir: str | Path = "designs", kind: st
                                 np.random.default_rng([opt.seed, 1]))
     t0 = time.perf_counter()
     result = simulate(mission, truth, ctrls, cfg.matrix, true_matrix=A_true, options=opt,
-                      allocator=alloc, kind=kind, progress=progress)
+                      allocator=alloc, kind=kind, progress=progress, failure=failure,
+                      outage=outage)
     wall = time.perf_counter() - t0
     summary, timing = summarize(result, mission)
+    if failure is not None or outage is not None:
+        from dataclasses import asdict
+
+        from .faults import phases
+        events = []
+        if failure is not None:
+            events.append((f"thruster {failure.index} failure", failure.time_s, None))
+        if outage is not None:
+            events.append((f"{outage.sensor} outage", outage.start_s,
+                           outage.start_s + outage.duration_s))
+        events.sort(key=lambda e: e[1])
+        summary["faults"] = {"thruster_failure": asdict(failure) if failure else None,
+                             "outage": asdict(outage) if outage else None}
+        summary["phases"] = phases(result, mission, events)
     summary["allocation_smoothing"] = smoothing
     summary["noise_scale"] = dict(sorted((noise_scale or {}).items()))
     summary["truth_file"] = truth.source
+    summary["environment"] = truth.environment.describe()
     timing["wall_time_s"] = wall
     timing["real_time_factor"] = opt.hours * 3600.0 / wall if wall > 0 else None
     files: dict[str, str | bytes] = {"summary.json": _dump(summary),
@@ -177,6 +195,15 @@ def summary_text(summary: dict, timing: dict) -> str:
         return "n/a" if v is None else format(v, spec)
     lines = [f"controller {summary['controller']}, {summary['hours']:g} h, seed {summary['seed']}"
              + (f", noise scaled {summary['noise_scale']}" if summary.get("noise_scale") else "")]
+    env = summary.get("environment") or {}
+    if env.get("model") == "nrlmsis":
+        d, b = env["density"], env["magnetic_field"]
+        lines.append(f"environment: {d['name']} (pymsis {d['version']}; F10.7 "
+                     f"{d['inputs']['f107_sfu']:g}, F10.7a {d['inputs']['f107a_sfu']:g}, Ap "
+                     f"{d['inputs']['ap']:g}), {b['name']} (ppigrf {b['version']}), epoch "
+                     f"{env['epoch_utc']} UTC, LTAN {env['ltan_h']:g} h")
+    elif env:
+        lines.append("environment: the periodic stand-in")
     if summary.get("diverged"):
         lines.append(f"DIVERGED: {summary['diverged']}")
     lines += [
