@@ -51,7 +51,8 @@ check: venv
 	$(BIN)/mgrs-design check
 
 docs: venv sim-figures
-	$(BIN)/mgrs-design figures --out docs/figures
+	$(BIN)/mgrs-design figures --out build/figures
+	cp build/figures/*.png docs/figures/
 	$(BIN)/mgrs-design allocate --figure docs/figures/thrusters_layout.png > /dev/null
 	@# exit 1 is the documented outcome (not every sample meets every requirement); 2 is an error
 	$(BIN)/mgrs-design mc --loop all --samples 10000 --seed 0 --jobs 2 --search --out build/mc || test $$? -eq 1

@@ -1,5 +1,9 @@
 import sys
 
-from .cli import main
+from .interrupts import install
+
+install()       # first thing: Ctrl-C and SIGTERM are one line from here on (see .interrupts)
+
+from .cli import main  # noqa: E402
 
 sys.exit(main())

@@ -15,40 +15,26 @@ small, so threads only add overhead on a shared machine, and a fixed thread coun
 floating-point results, hence the artifacts, byte-identical whatever ``OPENBLAS_NUM_THREADS``
 the caller's environment holds. The limit is scoped to the command, not set globally.
 
-Ctrl-C (SIGINT) at any moment -- while the command modules and their numerical libraries are
-still being imported, while parsing, while computing or writing -- prints one line and exits
-130, never a ``KeyboardInterrupt`` traceback. The commands import their libraries lazily, so
-:func:`main` catches the interrupt around everything it does, parser construction included;
-for the short window in which this module itself is imported, a provisional handler (installed
-first thing, Python's own restored at the end of the import) does the same.
+Ctrl-C (SIGINT) and SIGTERM at any moment -- while the command modules and their numerical
+libraries are still being imported, while parsing, computing, drawing or writing, after the
+output set was committed, while the interpreter shuts down -- print one line and exit 130
+(SIGINT) or 143 (SIGTERM), never a ``KeyboardInterrupt`` traceback; after a commit the line says
+which output sets were written in full. :mod:`mgrs_design.interrupts` holds the handlers: they
+are installed first thing while this module is imported (and put back at the end of the
+import, so that importing the CLI leaves a host program's handlers alone), then by
+:func:`main` for the whole of a command.
 """
 
 from __future__ import annotations
 
-import os
 import signal
 import sys
 
-_INTERRUPTED = "mgrs-design: interrupted (Ctrl-C)"
+from . import interrupts
 
+_INSTALLED_HERE = interrupts.install()
 
-def _interrupted_while_importing(signum, frame):  # pragma: no cover - timing dependent
-    sys.stderr.write(_INTERRUPTED + "\n")
-    sys.stderr.flush()
-    os._exit(130)
-
-
-def _set_sigint(old, new) -> None:
-    """Replace the SIGINT handler ``old`` by ``new`` (only from the main thread, only if set)."""
-    import threading
-    if (threading.current_thread() is threading.main_thread()
-            and signal.getsignal(signal.SIGINT) is old):
-        signal.signal(signal.SIGINT, new)
-
-
-_set_sigint(signal.default_int_handler, _interrupted_while_importing)
-
-import argparse  # noqa: E402  (after the provisional handler)
+import argparse  # noqa: E402  (after the handlers)
 import importlib  # noqa: E402
 import importlib.util  # noqa: E402
 import re  # noqa: E402
@@ -109,39 +95,36 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    """Run the CLI; returns the exit status (0 ok, 1 a failed check, 2 bad input, 130 Ctrl-C)."""
-    command = None
+    """Run the CLI; returns the exit status (0 ok, 1 a failed check, 2 bad input, 130 Ctrl-C,
+    143 SIGTERM).
+
+    Run as the program (``argv`` None), the handlers of :mod:`mgrs_design.interrupts` stay in
+    place after the command, so a signal while the interpreter shuts down is one line too; an
+    in-process caller gets its own handlers back.
+    """
+    program = argv is None
+    command = _command_name(argv)
+    interrupts.install(command)
+    interrupts.set_active(True, command)
+    signum = None
     try:
-        command = _command_name(argv)
-        return _main(argv)
-    except KeyboardInterrupt:
-        what = f"mgrs-design {command}" if command else "mgrs-design"
-        try:
-            print(f"{what}: interrupted (Ctrl-C)",
-                  file=sys.stderr)
-        except KeyboardInterrupt:  # pragma: no cover - a second Ctrl-C while printing
-            pass
-        if argv is None:                # run as the program: exit now, with exactly 130
-            _exit_now(130)
-        return 130
-
-
-def _exit_now(status: int) -> None:  # pragma: no cover - ends the process
-    """Flush and leave with ``status`` at once. CPython remembers a Ctrl-C that interrupted an
-    embedded ``PyRun_*`` call (some extension modules import code that way) and then ends the
-    process by SIGINT itself, whatever status ``sys.exit`` asked for; this bypasses that."""
-    util = sys.modules.get("multiprocessing.util")
-    if util is not None:    # unlink the worker pool's semaphores (else the resource tracker
-        try:                # warns of "leaked semaphore objects" after the one line)
-            util._run_finalizers(0)
-        except BaseException:
-            pass
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            stream.flush()
-        except (OSError, ValueError, KeyboardInterrupt):
-            pass
-    os._exit(status)
+        interrupts.raise_if_pending()            # a signal received during the imports
+        status = _main(argv)
+        interrupts.raise_if_pending()            # one that a library swallowed
+    except KeyboardInterrupt as exc:
+        signum = getattr(exc, "signum", signal.SIGINT)
+        status = interrupts.EXIT_STATUS.get(signum, 130)
+    finally:
+        interrupts.set_active(False)
+    if signum is not None:
+        interrupts.hold()                        # a second signal does not split the line
+        print(interrupts.message(signum, command), file=sys.stderr)
+        if program:                              # run as the program: exit now, with exactly
+            interrupts.exit_now(status)          # this status (see interrupts.exit_now)
+    if not program:
+        interrupts.uninstall()
+        interrupts.reset()
+    return status
 
 
 def _command_name(argv) -> str | None:
@@ -175,7 +158,8 @@ def _main(argv) -> int:
         return 2
 
 
-_set_sigint(_interrupted_while_importing, signal.default_int_handler)
+if _INSTALLED_HERE and interrupts.pending() is None:   # else a signal is still to be acted on
+    interrupts.uninstall()
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())

@@ -17,7 +17,8 @@ def _run(tmp: Path, name: str, *extra: str) -> tuple[int, Path]:
     out = tmp / name
     rc = main(["mc", "--samples", "6", "--seed", "3", "--out", str(out), "--root", str(ROOT),
                *extra])
-    return rc, out
+    loop = extra[extra.index("--loop") + 1] if "--loop" in extra else "drag-free"
+    return rc, (out if loop == "all" else out / loop.replace("-", "_"))   # a folder per loop
 
 
 def _files(out: Path) -> dict[str, bytes]:

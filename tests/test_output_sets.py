@@ -203,8 +203,8 @@ def test_full_disk_during_staging_is_one_error_and_keeps_the_set(tmp_path, monke
 def test_mc_out_on_a_full_disk_is_one_line_exit_2(tmp_path, capsys, monkeypatch):
     from mgrs_design.cli import main
 
-    out = tmp_path / "mc"
-    assert main(["mc", "--samples", "2", "--no-figures", "--out", str(out)]) in (0, 1)
+    out = tmp_path / "mc" / "drag_free"          # one sub-folder per loop
+    assert main(["mc", "--samples", "2", "--no-figures", "--out", str(out.parent)]) in (0, 1)
     old = _set_state(out)
     capsys.readouterr()
     real = os.write
@@ -212,7 +212,7 @@ def test_mc_out_on_a_full_disk_is_one_line_exit_2(tmp_path, capsys, monkeypatch)
     def enospc(fd, data):
         raise OSError(errno.ENOSPC, "No space left on device")
     monkeypatch.setattr(os, "write", enospc)
-    rc = main(["mc", "--samples", "3", "--no-figures", "--out", str(out)])
+    rc = main(["mc", "--samples", "3", "--no-figures", "--out", str(out.parent)])
     monkeypatch.setattr(os, "write", real)
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "Traceback" not in err[0]
@@ -223,10 +223,22 @@ def test_mc_out_on_a_full_disk_is_one_line_exit_2(tmp_path, capsys, monkeypatch)
 
 def test_scratch_dirs_of_a_killed_run_are_cleaned(tmp_path):
     target = tmp_path / "set"
-    s = scratch_dir(target)
-    (s / "fig.png").write_bytes(b"x")
+    code = ("import os, sys; from mgrs_design.artifact.outputset import scratch_dir; "
+            "s = scratch_dir(sys.argv[1]); (s / 'fig.png').write_bytes(b'x'); "
+            "os.kill(os.getpid(), 9)")
+    subprocess.run([sys.executable, "-c", code, str(target)], env=_env())
+    assert _leftovers(tmp_path) != []             # the killed run's scratch folder
     commit_set(target, {"a.txt": "1\n"})
     assert _leftovers(tmp_path) == [] and (target / MANIFEST_NAME).is_file()
+
+
+def test_a_live_scratch_dir_is_never_removed_by_another_commit(tmp_path):
+    target = tmp_path / "set"
+    s = scratch_dir(target)                       # this process is still rendering into it
+    (s / "fig.png").write_bytes(b"x")
+    commit_set(target, {"a.txt": "1\n"})
+    assert (s / "fig.png").read_bytes() == b"x"
+    shutil.rmtree(s)
 
 
 # -- the real commands ----------------------------------------------------------------------------
@@ -301,12 +313,12 @@ def test_mc_interrupted_at_every_stage_is_old_or_new(driver, tmp_path):
 
 
 def _mc_sweep(driver, tmp_path, stages):
-    out, probe = tmp_path / "mc", tmp_path / "probe"
+    out, probe = tmp_path / "mc" / "drag_free", tmp_path / "probe" / "drag_free"
     base = [driver, "cli", "mc", "--no-figures", "--root", REPO]
     quick = _env() | {"STAGE_PAUSE": "0"}
-    subprocess.run([sys.executable, *base, "--out", out, "--samples", "2"], env=quick,
+    subprocess.run([sys.executable, *base, "--out", out.parent, "--samples", "2"], env=quick,
                    capture_output=True, cwd=REPO)
-    subprocess.run([sys.executable, *base, "--out", probe, "--samples", "3"], env=quick,
+    subprocess.run([sys.executable, *base, "--out", probe.parent, "--samples", "3"], env=quick,
                    capture_output=True, cwd=REPO)
     old, new = _set_state(out), _set_state(probe)
     assert set(old) == {"samples.csv", "summary.json", MANIFEST_NAME} and old != new
@@ -315,8 +327,8 @@ def _mc_sweep(driver, tmp_path, stages):
     sigs = [signal.SIGKILL, signal.SIGINT, signal.SIGTERM]
     for k in stages:
         sig = sigs[k % 3]
-        rc, seen, err = _interrupt([*base, "--out", out, "--samples", "3"], k, sig, env=_env(),
-                                   cwd=REPO)
+        rc, seen, err = _interrupt([*base, "--out", out.parent, "--samples", "3"], k, sig,
+                                   env=_env(), cwd=REPO)
         assert len(seen) == k
         state = _set_state(out)
         assert state in (old, new), (k, seen[-1])
@@ -325,7 +337,7 @@ def _mc_sweep(driver, tmp_path, stages):
         if state == new:
             shutil.rmtree(out)
             shutil.copytree(saved, out)
-    subprocess.run([sys.executable, *base, "--out", out, "--samples", "3"], env=quick,
+    subprocess.run([sys.executable, *base, "--out", out.parent, "--samples", "3"], env=quick,
                    capture_output=True, cwd=REPO)
     assert _set_state(out) == new
     assert [n for n in _leftovers(tmp_path) if not n.startswith("saved")] == []

@@ -28,6 +28,7 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
+from .. import interrupts
 from ..errors import ArtifactError
 
 __all__ = ["canonical_json", "canonical_text", "normalize", "atomic_write_text",
@@ -174,16 +175,21 @@ def _write_fd(fd: int, data: bytes) -> None:
 @contextmanager
 def signals_held(*sigs: int):
     """Hold ``sigs`` (default SIGINT and SIGTERM) back in the main thread for a few system
-    calls that must not be split; elsewhere a no-op."""
+    calls that must not be split; elsewhere a no-op.
+
+    Two levels: the signals are blocked in the kernel (``pthread_sigmask``), and a signal
+    Python already received is deferred (:func:`mgrs_design.interrupts.deferred`); either is
+    acted on when the section ends."""
     sigs = set(sigs) or {signal.SIGINT, signal.SIGTERM}
     main = threading.current_thread() is threading.main_thread()
-    if main:
-        signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
-    try:
-        yield
-    finally:
+    with interrupts.deferred():
         if main:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, sigs)
+            signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
+        try:
+            yield
+        finally:
+            if main:
+                signal.pthread_sigmask(signal.SIG_UNBLOCK, sigs)
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:

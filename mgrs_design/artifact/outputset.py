@@ -1,78 +1,63 @@
 """Output sets: a directory of files written and replaced as one commit, with a manifest.
 
-An output set is ``designs/``, a ``mc --out`` directory or a ``simulate --out`` directory.
-:func:`commit_set` stages the *whole* set in a fresh sibling directory
+An output set is ``designs/``, a ``mc --out`` loop folder, a ``simulate --out`` controller
+folder, or a ``budget`` / ``figures`` output folder. :func:`commit_set` takes the set's lock
+(:mod:`.setlock`, held until the commit is done: concurrent writers of one set take turns, and
+readers holding it shared see whole sets), refuses a folder holding entries that are not the
+set's own (:mod:`.ownership`), stages the *whole* set in a fresh sibling directory
 ``.<name>.stage-<pid>-<random>`` (every file written with ``os.write`` and fsynced, the manifest
 last, the directory fsynced), then switches it in with one atomic exchange of the two
 directories (Linux ``renameat2(RENAME_EXCHANGE)`` through ctypes), SIGINT and SIGTERM held back
 meanwhile; the old set, now under the staging name, is then removed. A reader, or a process
 killed at any instant (SIGKILL included), sees either the entire old set or the entire new one.
+A signal received before the switch leaves the old set; one received during it is raised just
+after, and the interruption message names the set as written (:mod:`mgrs_design.interrupts`).
 
 Where ``renameat2`` is missing (another OS, a filesystem without it) the fallback is two
 renames: ``<name>`` -> ``.<name>.old-<pid>-<random>``, then the stage -> ``<name>``; a process
 killed between the two leaves no ``<name>``, and the next :func:`commit_set` or
 :func:`recover` renames the ``.old-`` directory back first. Leftover ``.stage-`` / ``.old-``
-directories and the per-file ``.<file>.<random>.tmp`` temporaries of older versions are removed
-by the next commit.
+directories whose owner is gone, and the per-file ``.<file>.<random>.tmp`` temporaries of older
+versions, are removed by the next commit; a staging directory in use is never touched.
 
-``SHA256SUMS`` (written last, inside the set) lists every member file with its sha256 in the
-``sha256sum`` format (``cd designs && sha256sum -c SHA256SUMS`` verifies it), after a first
-line holding the set digest, the sha256 of those member lines. :func:`read_set` checks it and returns the bytes of the requested members, read once,
-so the caller parses exactly the bytes that were verified.
+Reading (the manifest format, :func:`read_set`, :func:`reading`) is :mod:`.setread`, re-exported
+here.
 """
 
 from __future__ import annotations
 
 import ctypes
 import errno
-import hashlib
 import os
 import re
 import secrets
 import shutil
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterable, Mapping
 
+from .. import interrupts
 from ..errors import ArtifactError
-from ..project import DESIGN_COMMAND
-from .files import fsync_dir, listing_sha256, read_file_bytes, signals_held
+from .files import fsync_dir, signals_held
 from .files import write_new_file as _write_file
+from .ownership import OWN_DIRS, PROTECTED, foreign_entries, protected_folder, require_own
+from .setlock import STAGE_RE as _ANY_STAGE
+from .setlock import TEMP_RE as _TEMP
+from .setlock import new_stage, owner_gone, release_stage, set_lock
+from .setread import (MANIFEST_NAME, READ_ATTEMPTS, SET_SCHEMA, load_manifest, manifest_text,
+                      read_set, reading, set_digest)
 
-__all__ = ["MANIFEST_NAME", "SET_SCHEMA", "commit_set", "read_set", "load_manifest", "recover", "set_digest",
-           "manifest_text", "exchange_supported", "scratch_dir"]
-
-MANIFEST_NAME = "SHA256SUMS"
-"""File name of the manifest inside every output set."""
-
-SET_SCHEMA = "mgrs-design/output-set/v1"
-"""Value of the manifest's ``schema`` key."""
+__all__ = ["MANIFEST_NAME", "SET_SCHEMA", "PROTECTED", "OWN_DIRS", "READ_ATTEMPTS", "commit_set",
+           "read_set", "reading", "load_manifest", "recover", "set_digest", "manifest_text",
+           "exchange_supported", "scratch_dir", "scratch", "foreign_entries", "require_own",
+           "protected_folder"]
 
 _RENAME_EXCHANGE = 2
 _AT_FDCWD = -100
-_TEMP = re.compile(r"^\..+\.tmp$")
-_ANY_STAGE = re.compile(r"^\..+\.(stage|old)-\d+-[0-9a-f]+$")
 
 
 def _stage_re(name: str) -> re.Pattern:
     return re.compile(rf"^\.{re.escape(name)}\.(stage|old)-\d+-[0-9a-f]+$")
-
-
-def set_digest(files: Mapping[str, str]) -> str:
-    """sha256 (hex) of ``"<sha256>  <name>\\n"`` lines sorted by name."""
-    return listing_sha256(files)
-
-
-def manifest_text(files: Mapping[str, bytes]) -> str:
-    """The manifest text of a set of ``{name: bytes}``.
-
-    A first line ``# mgrs-design/output-set/v1 set_sha256 <digest>``, then one
-    ``"<sha256>  <name>"`` line per member sorted by name: the ``sha256sum`` format, so
-    ``cd designs && sha256sum -c SHA256SUMS`` verifies the files (it skips the comment line),
-    and the set digest is the sha256 of those member lines.
-    """
-    shas = {n: hashlib.sha256(files[n]).hexdigest() for n in sorted(files)}
-    body = "".join(f"{shas[n]}  {n}\n" for n in sorted(shas))
-    return f"# {SET_SCHEMA} set_sha256 {set_digest(shas)}\n" + body
 
 
 # -- the atomic switch ---------------------------------------------------------------------------
@@ -113,18 +98,21 @@ def _exchange(a: Path, b: Path) -> bool:
 
 
 def recover(target: str | Path) -> None:
-    """Finish or undo an interrupted commit of ``target``; remove every leftover.
+    """Finish or undo an interrupted commit of ``target``; remove the leftovers of dead owners.
 
-    A missing ``target`` beside a ``.old-`` directory (the fallback killed between its two
-    renames) gets the old set back; ``.stage-`` and ``.old-`` directories are then removed, and
-    so are ``.<file>.<random>.tmp`` temporaries inside ``target``.
+    Called by :func:`commit_set` with the set's lock held. A missing ``target`` beside a
+    ``.old-`` directory (the fallback killed between its two renames) gets the old set back;
+    ``.stage-`` and ``.old-`` directories whose owner is provably gone
+    (:func:`~.setlock.owner_gone`: its lock free and its process absent) are then removed,
+    and so are ``.<file>.<random>.tmp`` temporaries inside ``target``. A staging directory a
+    live process is filling is never touched.
     """
     target = Path(target)
     parent = target.parent
     if not parent.is_dir():
         return
     pat = _stage_re(target.name)
-    left = sorted(p for p in parent.iterdir() if pat.match(p.name))
+    left = sorted(p for p in parent.iterdir() if pat.match(p.name) and owner_gone(p))
     if not target.exists():
         olds = [p for p in left if ".old-" in p.name]
         if olds:
@@ -148,10 +136,16 @@ def _link_or_copy(src, dst):
         shutil.copy2(src, dst)
 
 
+# -- the commit ----------------------------------------------------------------------------------
 def commit_set(target: str | Path, files: Mapping[str, str | bytes], *,
                carry: Iterable[str] = (), keep_other_files: bool = False,
-               keep_dirs: bool = True) -> Path:
+               keep_dirs: bool = True, owns: Iterable[str] | None = None,
+               own_dirs: Iterable[str] = OWN_DIRS) -> Path:
     """Replace the output set ``target`` by ``files`` in one atomic switch.
+
+    The set's lock (:mod:`.setlock`) is held from the start of staging until the old set is
+    removed: concurrent commits of one set run one after the other, and readers holding the
+    lock shared (:func:`read_set`, :func:`reading`) see the old set or the new one.
 
     Parameters
     ----------
@@ -163,10 +157,18 @@ def commit_set(target: str | Path, files: Mapping[str, str | bytes], *,
         Members of the current set copied unchanged into the new one when present (e.g. the
         other loops' files when one loop is redesigned); they are listed in the new manifest.
     keep_other_files : bool
-        Also copy every other regular file of the current set (not listed in the manifest).
+        Copy every other entry of the current folder into the new set (files the manifest
+        does not list stay unlisted): ``designs/``, where a user's files are kept. Without it,
+        a folder holding any entry that is not the set's own (:func:`foreign_entries`) is
+        refused (:func:`require_own`), so a commit never deletes a file it did not write.
     keep_dirs : bool
-        Carry the current set's sub-directories (hard links where possible), e.g. ``designs/mc``
-        or a compiled-controller ``build/``.
+        Carry the current set's own sub-directories (hard links where possible), e.g. a
+        compiled-controller ``build/``.
+    owns : iterable of str, optional
+        ``fnmatch`` patterns of the member names the caller writes; a listed member matching
+        none belongs to another command's set (refused, see :func:`foreign_entries`).
+    own_dirs : iterable of str
+        Sub-directory names that belong to the set (default ``build``).
 
     Returns
     -------
@@ -177,148 +179,110 @@ def commit_set(target: str | Path, files: Mapping[str, str | bytes], *,
     ------
     ArtifactError
         One line when the set cannot be written (full disk, no permission, a member path that
-        is a directory, ...); the current set is then left exactly as it was and the staging
-        directory is removed.
+        is a directory, a folder holding another's files, ...); the current set is then left
+        exactly as it was and the staging directory is removed.
+    mgrs_design.interrupts.Interrupted
+        A signal received before the switch (the old set stays) or during it (the new one is
+        in place, and the interruption message names it).
     """
     target = Path(target)
     data = {n: (v.encode("utf-8") if isinstance(v, str) else bytes(v)) for n, v in files.items()}
     for n in data:
         if n == MANIFEST_NAME or "/" in n or n.startswith("."):
             raise ValueError(f"commit_set: member name {n!r} is not allowed")
-    stage = None
+    stage = made = None
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
-        recover(target)
-        if target.exists() and not target.is_dir():
-            raise ArtifactError(f"{target}: <file>: expected a directory for the output set, "
-                                "found a file")
-        stage = target.parent / f".{target.name}.stage-{os.getpid()}-{secrets.token_hex(4)}"
-        os.mkdir(stage, 0o755)
-        carry = set(carry)
-        if target.is_dir():
-            for entry in sorted(target.iterdir()):
-                name = entry.name
-                if (name in data or name == MANIFEST_NAME or _TEMP.match(name)
-                        or _ANY_STAGE.match(name)):
-                    continue
-                if entry.is_dir() and not entry.is_symlink():
-                    if keep_dirs:
-                        shutil.copytree(entry, stage / name, symlinks=True,
-                                        copy_function=_link_or_copy)
-                elif entry.is_file() and (name in carry or keep_other_files):
-                    raw = entry.read_bytes()
-                    _write_file(stage / name, raw)
-                    if name in carry:
-                        data[name] = raw
-        for name in sorted(n for n in data if n in files):
-            _write_file(stage / name, data[name])
-        _write_file(stage / MANIFEST_NAME, manifest_text(data).encode("utf-8"))
-        fsync_dir(stage)
-        with signals_held():
-            if not target.exists():
-                os.rename(stage, target)
-                stage = None
-            elif _exchange(stage, target):
-                pass                                # stage now holds the old set
-            else:                                   # fallback: two renames, see recover()
-                old = target.parent / f".{target.name}.old-{os.getpid()}-{secrets.token_hex(4)}"
-                os.rename(target, old)
-                os.rename(stage, target)
-                stage = old
-            fsync_dir(target.parent)
-            if stage is not None:
-                shutil.rmtree(stage, ignore_errors=True)
-                stage = None
+        with set_lock(target):
+            recover(target)
+            if target.exists() and not target.is_dir():
+                raise ArtifactError(f"{target}: <file>: expected a directory for the output "
+                                    "set, found a file")
+            if not keep_other_files:
+                require_own(target, owns, own_dirs)
+            stage = made = new_stage(target)
+            _stage_members(target, stage, data, set(carry), keep_other_files, keep_dirs,
+                           set(files))
+            with signals_held():
+                interrupts.raise_if_pending()       # a signal before the switch: old set kept
+                if not target.exists():
+                    os.rename(stage, target)
+                    stage = None
+                elif _exchange(stage, target):
+                    pass                            # stage now holds the old set
+                else:                               # fallback: two renames, see recover()
+                    old = target.parent / f".{target.name}.old-{os.getpid()}-{secrets.token_hex(4)}"
+                    os.rename(target, old)
+                    os.rename(stage, target)
+                    stage = old
+                interrupts.note_written(target)
+                fsync_dir(target.parent)
+                if stage is not None:
+                    shutil.rmtree(stage, ignore_errors=True)
+                    stage = None
     except OSError as exc:
-        raise ArtifactError(f"{target}: <output set>: expected a writable directory with room "
-                            f"for the new files, found <{exc.strerror or exc}>; the previous "
-                            "files are intact") from None
+        raise ArtifactError(_unwritable(target, exc)) from None
     finally:
         if stage is not None:
             shutil.rmtree(stage, ignore_errors=True)
+        if made is not None:
+            release_stage(made)
     return target
+
+
+def _stage_members(target: Path, stage: Path, data: dict, carry: set, keep_other_files: bool,
+                   keep_dirs: bool, new: set) -> None:
+    """Fill ``stage``: carried entries of the current ``target``, the new members, the
+    manifest last, then fsync the folder."""
+    if target.is_dir():
+        for entry in sorted(target.iterdir()):
+            name = entry.name
+            if (name in data or name == MANIFEST_NAME or _TEMP.match(name)
+                    or _ANY_STAGE.match(name)):
+                continue
+            if entry.is_dir() and not entry.is_symlink():
+                if keep_dirs:
+                    shutil.copytree(entry, stage / name, symlinks=True,
+                                    copy_function=_link_or_copy)
+            elif entry.is_file() and (name in carry or keep_other_files):
+                raw = entry.read_bytes()
+                _write_file(stage / name, raw)
+                if name in carry:
+                    data[name] = raw
+    for name in sorted(n for n in data if n in new):
+        _write_file(stage / name, data[name])
+    _write_file(stage / MANIFEST_NAME, manifest_text(data).encode("utf-8"))
+    fsync_dir(stage)
 
 
 def scratch_dir(target: str | Path) -> Path:
     """A fresh empty directory beside ``target`` for rendering files before :func:`commit_set`;
-    its name is a staging name, so a run killed before it is removed leaves nothing the next
-    commit does not clean (:func:`recover`). The caller removes it."""
+    its name is a staging name and this process holds its lock, so no other writer removes it
+    while it is in use, and a run killed before removing it leaves nothing the next commit
+    does not clean (:func:`recover`). The caller removes it (:func:`scratch` does both)."""
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
-    path = target.parent / f".{target.name}.stage-{os.getpid()}-{secrets.token_hex(4)}"
-    os.mkdir(path, 0o755)
-    return path
+    return new_stage(target)
 
 
-# -- reading a set -------------------------------------------------------------------------------
-def load_manifest(target: Path) -> dict:
-    """The parsed and digest-checked manifest of the output set ``target``:
-    ``{"schema", "files": {name: sha256}, "set_sha256"}``; :class:`ArtifactError` (one line)
-    when it is missing, malformed or its set digest does not match its listing."""
-    mpath = target / MANIFEST_NAME
-    raw = read_file_bytes(mpath, "the manifest of the output set",
-                          missing=f" (an incomplete or hand-assembled set); run {DESIGN_COMMAND}")
-    head = f"# {SET_SCHEMA} set_sha256 "
-    try:
-        lines = raw.decode("ascii").splitlines()
-    except UnicodeDecodeError:
-        lines = []
-    line_re = re.compile(r"^([0-9a-f]{64})  ([^/\s][^/]*)$")
-    files: dict[str, str] = {}
-    ok = bool(lines) and lines[0].startswith(head) and len(lines[0]) == len(head) + 64
-    for line in lines[1:] if ok else ():
-        m = line_re.match(line)
-        if not m or m.group(2) in files:
-            ok = False
-            break
-        files[m.group(2)] = m.group(1)
-    if not ok:
-        raise ArtifactError(f"{mpath}: expected a {SET_SCHEMA!r} manifest (a set_sha256 line, "
-                            "then sha256sum lines), found another text")
-    recorded = lines[0][len(head):]
-    digest = set_digest(files)
-    if digest != recorded:
-        raise ArtifactError(f"{mpath}: set_sha256: expected the digest of the listed files "
-                            f"{digest}, found {recorded}")
-    return {"schema": SET_SCHEMA, "files": files, "set_sha256": recorded}
-
-
-def read_set(target: str | Path, names: Iterable[str]) -> dict[str, bytes]:
-    """Verify members of the output set ``target`` against its manifest; return their bytes.
-
-    Parameters
-    ----------
-    target : path-like
-        The set's directory.
-    names : iterable of str
-        Members required (each must be listed in the manifest and match its sha256).
-
-    Returns
-    -------
-    dict
-        ``{name: bytes}``, the bytes read once and verified.
-
-    Raises
-    ------
-    ArtifactError
-        One line: no or invalid manifest, a member missing from it or from the directory, or a
-        file whose sha256 differs from the manifest (changed after the set was written).
-    """
+@contextmanager
+def scratch(target: str | Path):
+    """:func:`scratch_dir` as a context: the directory is removed and released on exit, and an
+    operating-system error inside (a full disk while a figure is saved) is the one-line
+    :class:`ArtifactError` of :func:`commit_set`, the current set untouched."""
     target = Path(target)
-    doc = load_manifest(target)
-    out = {}
-    for name in names:
-        path = target / name
-        want = doc["files"].get(name)
-        if want is None:
-            raise ArtifactError(f"{path}: expected a member of the output set listed in "
-                                f"{MANIFEST_NAME}, found none; run {DESIGN_COMMAND}")
-        raw = read_file_bytes(path, f"the file listed in {MANIFEST_NAME}",
-                              missing=f"; run {DESIGN_COMMAND}")
-        got = hashlib.sha256(raw).hexdigest()
-        if got != want:
-            raise ArtifactError(f"{path}: expected sha256 {want[:16]}... recorded in "
-                                f"{MANIFEST_NAME}, found {got[:16]}... (changed after the set "
-                                f"was written); run {DESIGN_COMMAND}")
-        out[name] = raw
-    return out
+    path = None
+    try:
+        path = scratch_dir(target)
+        yield path
+    except OSError as exc:
+        raise ArtifactError(_unwritable(target, exc)) from None
+    finally:
+        if path is not None:
+            shutil.rmtree(path, ignore_errors=True)
+            release_stage(path)
+
+
+def _unwritable(target: Path, exc: OSError) -> str:
+    return (f"{target}: <output set>: expected a writable directory with room for the new "
+            f"files, found <{exc.strerror or exc}>; the previous files are intact")

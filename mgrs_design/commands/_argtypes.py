@@ -37,7 +37,9 @@ import math
 
 __all__ = ["seed", "count", "positive_int", "positive_float", "nonnegative_float",
            "relative_tolerance", "mc_samples", "sim_hours", "MEMORY_BUDGET_BYTES",
-           "MC_BYTES_PER_SAMPLE", "MC_MAX_SAMPLES", "SIM_BYTES_PER_HOUR", "SIM_MAX_HOURS"]
+           "MC_BYTES_PER_SAMPLE", "MC_MAX_SAMPLES", "SIM_BYTES_PER_HOUR", "SIM_MAX_HOURS",
+           "add_root_option", "add_out_option", "add_input_options", "out_sets", "project_of",
+           "input_file"]
 
 MEMORY_BUDGET_BYTES = 4 * 2**30
 """Memory one run may ask for: 4 GiB, a sixth of a 24-GB workstation shared by several jobs."""
@@ -164,10 +166,58 @@ def add_root_option(parser) -> None:
                              "with mgrs-design init DIR)")
 
 
-def add_out_option(parser, command: str) -> None:
-    """``--out DIR``: where an analysis command writes (default ``<root>/build/<command>``)."""
+def add_out_option(parser, command: str, *, layout: str = "") -> None:
+    """``--out DIR``: where an analysis command writes (default ``<root>/build/<command>``).
+
+    ``layout`` says where the files go under it (``"; one sub-folder per loop"``). The rule
+    of every such folder (:func:`out_sets`, docs/export.md "Output folders") is in the help.
+    """
     parser.add_argument("--out", default=None, metavar="DIR",
-                        help=f"output folder (default <root>/build/{command})")
+                        help=f"output folder (default <root>/build/{command}){layout}; a new "
+                             f"or empty folder, or one an earlier {command} run wrote: a "
+                             "folder holding other files, or a project folder, is refused")
+
+
+def out_sets(args, root, command: str, subfolders=("",), *, owns=None, own_dirs=None):
+    """The ``--out`` folder of ``command`` and its output sets, checked before any work.
+
+    The one rule of every command that takes ``--out`` (:mod:`mgrs_design.artifact.ownership`):
+    the folder is ``args.out`` (relative to the current directory) or ``<root>/build/<command>``;
+    it may not be a project folder, a folder holding ``weights/`` or ``designs/``, or a
+    project's own ``weights/`` or ``designs/``; each output set (the folder itself, or its
+    ``subfolders``: one per loop for ``mc``, per controller for ``simulate``) must be absent,
+    empty or written by an earlier run of the command (every entry listed in its manifest and
+    matching ``owns``). Nothing is written or removed here; the commit checks again under the
+    set's lock.
+
+    Returns
+    -------
+    (Path, dict)
+        The folder and ``{subfolder: set path}``.
+
+    Raises
+    ------
+    ArtifactError
+        One line naming the folder and what is in the way.
+    """
+    from pathlib import Path
+
+    from ..artifact.outputset import OWN_DIRS, protected_folder, require_own
+    from ..errors import ArtifactError
+
+    base = Path(args.out) if getattr(args, "out", None) is not None else (
+        Path(root) / "build" / command)
+    why = protected_folder(base)
+    if why:
+        raise ArtifactError(f"{base}: --out: expected a folder for the files of {command}, "
+                            f"found {why}; name a new or empty folder")
+    if base.exists() and not base.is_dir():
+        raise ArtifactError(f"{base}: --out: expected a directory (or a path under one), "
+                            "found a file")
+    sets = {sub: (base / sub if sub else base) for sub in subfolders}
+    for path in sets.values():
+        require_own(path, owns, OWN_DIRS if own_dirs is None else own_dirs)
+    return base, sets
 
 
 def add_input_options(parser, *, thrusters: bool = True) -> None:

@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
+from ._argtypes import add_out_option, out_sets, seed, sim_hours
 
-from ._argtypes import seed, sim_hours
+__all__ = ["register", "run", "MEMBERS"]
 
-__all__ = ["register", "run"]
+MEMBERS = ("budget.json", "budget_*.png")
+"""The files of the output set (``fnmatch`` patterns)."""
 
 
 def register(subparsers) -> None:
@@ -32,7 +33,7 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--root", default=None,
                    help="project folder (default: the nearest parent holding weights/mission.toml)")
-    p.add_argument("--out", default=None, help="output folder (default <root>/build/budget)")
+    add_out_option(p, "budget")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.set_defaults(func=run)
 
@@ -45,7 +46,7 @@ def _line(msg: str) -> None:
 def run(args) -> int:
     import numpy as np
 
-    from ..artifact.outputset import commit_set, scratch_dir
+    from ..artifact.outputset import commit_set, scratch
     from ..errors import InputError
     from ..mission import load_mission
     from ..project import Project, find_root
@@ -61,6 +62,7 @@ def run(args) -> int:
     if args.hours * 3600.0 * (1 - 0.125) < 2 * seg:
         raise InputError("argument", "--hours", f"at least {2 * seg / 3600 / 0.875:.3g} h "
                          f"(two {seg:g} s Welch segments after the settling)", args.hours)
+    out, _ = out_sets(args, root, "budget", owns=MEMBERS)    # before any work: one line
     truth = load_truth(proj.weights_dir / "truth.toml")
     ctrls = load_controllers(proj.designs_dir, mission, kind="json", root=root)
     est = BudgetEstimator(1.0 / ctrls["drag_free"].dt)
@@ -72,19 +74,14 @@ def run(args) -> int:
         _line(f"run {done}/{total} ({src}) done")
     report = run_budget(mission, truth, ctrls, cfg.matrix, A_true, alloc, hours=args.hours,
                         seed=args.seed, estimator=est, progress=progress)
-    out = Path(args.out) if args.out else proj.build_dir / "budget"
     files: dict[str, str | bytes] = {"budget.json": json.dumps(report, indent=2) + "\n"}
-    if not args.no_figures:
-        import shutil
-
+    if not args.no_figures:             # the figures belong to the set: rendered aside first
         from ..sim.budget_plots import write_budget_figures
-        scratch = scratch_dir(out)
-        try:
-            for p in write_budget_figures(report, scratch):
+
+        with scratch(out) as tmp:
+            for p in write_budget_figures(report, tmp):
                 files[p.name] = p.read_bytes()
-        finally:
-            shutil.rmtree(scratch, ignore_errors=True)
-    commit_set(out, files)
+    commit_set(out, files, owns=MEMBERS)
     if args.json:
         print(json.dumps(report, indent=2))
     else:

@@ -119,6 +119,18 @@ def _rebuild_failures(root: Path, loops) -> list[str]:
 
 
 def run(args) -> int:
+    """Check ``designs/`` holding its lock shared (``artifact.setlock``): a ``design`` run
+    committing meanwhile waits, so every file checked belongs to one set and a set being
+    replaced is never reported as tampered with."""
+    from ..artifact.outputset import reading
+    from ..design import DESIGNS_DIR
+    from ..project import find_root
+
+    with reading(find_root(args.root) / DESIGNS_DIR):
+        return _run(args)
+
+
+def _run(args) -> int:
     from ..artifact.io import LOOPS
     from ..artifact.outputset import MANIFEST_NAME, load_manifest
     from ..design import DESIGNS_DIR, MISSION_FILE

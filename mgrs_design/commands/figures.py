@@ -2,7 +2,8 @@
 
 The project folder is ``--root`` or else the nearest parent of the current directory holding
 ``weights/mission.toml`` (:func:`mgrs_design.project.find_root`); ``--designs`` defaults to its
-``designs/`` and ``--out`` to its ``build/figures`` (``make docs`` passes ``--out docs/figures``).
+``designs/`` and ``--out`` to its ``build/figures``, one output set (``make docs`` copies the
+figures to ``docs/figures``).
 One line per stage is printed (on standard output). Writes, from the current
 ``designs/*.json`` and weight files:
 
@@ -38,12 +39,13 @@ from typing import TYPE_CHECKING, Mapping
 import numpy as np
 
 from ..errors import ArtifactError
+from ._argtypes import add_out_option, out_sets
 
 if TYPE_CHECKING:
     from ..figure_data import LoopData
 
 __all__ = ["register", "run", "make_figures", "make_margin_figures", "FIGURES",
-           "MARGIN_FIGURES"]
+           "MARGIN_FIGURES", "MEMBERS"]
 
 FIGURES = ("weights_drag_free.png", "weights_attitude.png", "sv_drag_free.png",
            "sv_attitude.png")
@@ -53,6 +55,8 @@ LOOPS = ("drag_free", "pitch", "roll_yaw")
 
 MARGIN_FIGURES = tuple(f"margins_{loop}.png" for loop in LOOPS)
 """The margins figures (:func:`make_margin_figures`), one per loop."""
+MEMBERS = ("weights_*.png", "sv_*.png", "margins_*.png")
+"""The files of the output set (``fnmatch`` patterns)."""
 _TITLE = {"drag_free": "drag-free", "pitch": "pitch", "roll_yaw": "roll/yaw"}
 
 
@@ -67,8 +71,7 @@ def register(subparsers) -> None:
     p.add_argument("--designs", default=None, metavar="DIR",
                    help="directory holding drag_free.json, pitch.json, roll_yaw.json (default "
                         "the project's designs/)")
-    p.add_argument("--out", default=None, metavar="DIR",
-                   help="output directory (default the project's build/figures)")
+    add_out_option(p, "figures")
     p.set_defaults(func=run)
 
 
@@ -333,22 +336,28 @@ def run(args) -> int:
     from ..design import load_inputs
     from ..project import Project, find_root
 
+    from ..artifact.outputset import commit_set, reading, scratch
+
     project = Project(find_root(args.root))
     root = project.root
     designs = Path(args.designs) if args.designs is not None else project.designs_dir
-    out = Path(args.out) if args.out is not None else project.output_dir("figures")
+    out, _ = out_sets(args, root, "figures", owns=MEMBERS)     # before any work: one line
 
     def stage(msg):
         print(f"figures: {msg}", file=sys.stdout, flush=True)
 
     stage(f"reading the designs in {designs}")
-    read = _read(designs, root)
+    with reading(designs):              # one whole set, not a design being replaced
+        read = _read(designs, root)
     inputs = {loop: load_inputs(loop, root) for loop in LOOPS}
     stage("weight and singular-value figures")
     loops = {loop: v[:4] for loop, v in read.items()}
-    written = make_figures(loops, inputs, out)
-    written += make_margin_figures({loop: v[4] for loop, v in read.items()},
-                                   inputs["drag_free"].mission.margins, out, stage=stage)
-    for path in written:
-        print(f"wrote {path}", file=sys.stdout)
+    with scratch(out) as tmp:           # one output set: rendered aside, then committed
+        drawn = make_figures(loops, inputs, tmp)
+        drawn += make_margin_figures({loop: v[4] for loop, v in read.items()},
+                                     inputs["drag_free"].mission.margins, tmp, stage=stage)
+        files = {p.name: p.read_bytes() for p in drawn}
+    commit_set(out, files, owns=MEMBERS)
+    for name in files:
+        print(f"wrote {out / name}", file=sys.stdout)
     return 0

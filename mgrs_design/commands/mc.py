@@ -6,8 +6,8 @@ closed-loop stability, the certified ||N||inf, the in-band performance index, th
 multivariable disk margin at the plant input and the delay margin against the ``[margins]``
 requirements; then a certificate over the whole box (a complex-mu upper bound on a refined
 frequency grid); with ``--search``, a bounded local worst-case search of the box from the worst
-samples. Writes ``samples.csv``, ``summary.json`` and ``mc_<loop>.png`` under
-``--out`` (default ``<root>/build/mc/<loop>``).
+samples. Writes ``samples.csv``, ``summary.json`` and ``mc_<loop>.png``, one output set per
+loop, to ``<out>/<loop>/`` (``--out`` default ``<root>/build/mc``).
 
 Exit status: 0 every sample meets every requirement and the certificate holds, 1 otherwise,
 2 bad input.
@@ -21,15 +21,18 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from ._argtypes import mc_samples, positive_int, relative_tolerance, seed
+from ._argtypes import add_out_option, mc_samples, out_sets, positive_int, relative_tolerance, seed
 
-__all__ = ["register", "run", "DEFAULT_OUT", "LOOP_CHOICES"]
+__all__ = ["register", "run", "DEFAULT_OUT", "LOOP_CHOICES", "MEMBERS"]
 
 DEFAULT_OUT = Path("build") / "mc"
 """Default output directory under the project root (ignored by git)."""
 
 LOOP_CHOICES = {"drag-free": ("drag_free",), "pitch": ("pitch",), "roll-yaw": ("roll_yaw",),
                 "all": ("drag_free", "pitch", "roll_yaw")}
+
+MEMBERS = ("samples.csv", "summary.json", "mc_*.png")
+"""The files of one loop's output set (``fnmatch`` patterns)."""
 
 _JOBS = positive_int(1024, "local worker processes")
 
@@ -47,8 +50,7 @@ def register(subparsers) -> None:
                    help="local processes or a Dask distributed cluster")
     p.add_argument("--scheduler", default=None,
                    help="Dask scheduler address, e.g. tcp://127.0.0.1:8786 (with --executor dask)")
-    p.add_argument("--out", default=None,
-                   help=f"output directory (default <root>/{DEFAULT_OUT}); one sub-folder per loop")
+    add_out_option(p, "mc", layout="; one sub-folder per loop, <loop>/")
     p.add_argument("--no-figures", action="store_true", help="do not draw the figures")
     p.add_argument("--search", action="store_true",
                    help="also run a bounded local worst-case search of the box from the worst "
@@ -117,7 +119,7 @@ def run(args) -> int:
 
     from ..artifact.designset import load_design_set
     from ..artifact.io import canonical_json
-    from ..artifact.outputset import commit_set
+    from ..artifact.outputset import commit_set, scratch
     from ..design import load_inputs
     from ..project import find_root
     from ..robust.executors import map_chunks
@@ -135,7 +137,7 @@ def run(args) -> int:
     mission = inputs[loops[0]].mission
     # the same verification as simulate: manifest, content digests, staleness, sampling, header
     designs = load_design_set(root / "designs", mission, root, loops=loops)
-    base = Path(args.out) if args.out else root / DEFAULT_OUT
+    _, sets = out_sets(args, root, "mc", loops, owns=MEMBERS)   # before any work: one line
     out_all = {}
     passed = True
     for loop in loops:
@@ -173,15 +175,17 @@ def run(args) -> int:
                                                and summary["certificate"]["robust_performance"]))
         summary["passed"] = bool(ok)
         passed = passed and ok
-        out = base if (args.out and len(loops) == 1) else base / loop
+        out = sets[loop]
         files = {"samples.csv": metrics_csv(mc, metrics), "summary.json": canonical_json(summary)}
-        commit_set(out, files)
-        if not args.no_figures:
+        if not args.no_figures:         # the figure belongs to the set: rendered aside first
             from ..robust.plots import loop_figure
 
-            loop_figure(out / f"mc_{loop}.png", metrics, requirements=mc.requirements,
-                        title=f"{loop} Monte Carlo over the uncertainty model: {args.samples} "
-                              f"samples, seed {args.seed}")
+            with scratch(out) as tmp:
+                fig = loop_figure(tmp / f"mc_{loop}.png", metrics, requirements=mc.requirements,
+                                  title=f"{loop} Monte Carlo over the uncertainty model: "
+                                        f"{args.samples} samples, seed {args.seed}")
+                files[fig.name] = fig.read_bytes()
+        commit_set(out, files, owns=MEMBERS)
         _stage(f"{loop}: wrote {out}")
         out_all[loop] = summary
         if not args.json:

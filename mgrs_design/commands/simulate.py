@@ -23,9 +23,12 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..mission import load_mission
-from ._argtypes import count, seed, sim_hours
+from ._argtypes import add_out_option, count, out_sets, seed, sim_hours
 
-__all__ = ["register", "run"]
+__all__ = ["register", "run", "MEMBERS"]
+
+MEMBERS = ("summary.json", "timing.json", "sim_*.png")
+"""The files of one controller's output set (``fnmatch`` patterns)."""
 
 
 def _noise_scale(items) -> dict[str, float]:
@@ -69,8 +72,7 @@ def register(subparsers) -> None:
     p.add_argument("--root", default=None,
                    help="project folder (default: the nearest parent holding weights/mission.toml)")
     p.add_argument("--designs", default=None, help="artifact folder (default <root>/designs)")
-    p.add_argument("--out", default=None, help="output folder; files go to OUT/<controller>/ "
-                   "(default <root>/build/simulate)")
+    add_out_option(p, "simulate", layout="; files go to OUT/<controller>/")
     p.add_argument("--mission", default=None,
                    help="mission file (default <root>/weights/mission.toml)")
     p.add_argument("--thrusters", default=None,
@@ -95,7 +97,6 @@ def run(args) -> int:
     proj = Project(root)
     mission_path = Path(args.mission) if args.mission else proj.mission_file
     designs = Path(args.designs) if args.designs else proj.designs_dir
-    out_dir = Path(args.out) if args.out else proj.build_dir / "simulate"
     thrusters = Path(args.thrusters) if args.thrusters else proj.thrusters_file
     truth_path = Path(args.truth) if args.truth else proj.weights_dir / "truth.toml"
     mission = load_mission(mission_path)
@@ -111,6 +112,7 @@ def run(args) -> int:
             raise InputError("argument", "--allocation-stride", "1 (the allocator runs in the "
                              "loop at every drag-free step)", args.allocation_stride)
     noise_scale = _noise_scale(args.noise_scale)
+    out_dir, _ = out_sets(args, root, "simulate", (args.controller,), owns=MEMBERS)
     bar = None
     if sys.stderr.isatty():
         from tqdm import tqdm

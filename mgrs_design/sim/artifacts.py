@@ -19,7 +19,7 @@ import numpy as np
 
 from ..artifact import CController, build_shared_library
 from ..artifact.designset import load_design_set
-from ..artifact.outputset import commit_set, scratch_dir
+from ..artifact.outputset import commit_set, reading, scratch
 from ..artifact.steppers import CStepper
 from ..errors import ArtifactError, InputError
 from .runner import LoopController, SimOptions, simulate, true_configuration
@@ -127,8 +127,9 @@ def run_from_artifacts(mission, *, designs_dir: str | Path = "designs", kind: st
     if noise_scale:
         truth = truth.scaled(noise_scale)
     out = Path(out_dir) / kind
-    ctrls = load_controllers(designs_dir, mission, kind=kind, root=root,
-                             build_dir=out / "build")
+    with reading(designs_dir):      # the headers compiled are the ones verified (one set)
+        ctrls = load_controllers(designs_dir, mission, kind=kind, root=root,
+                                 build_dir=out / "build")
     cfg, alloc, geom = _allocator(mission, geometry_path, smoothing)
     # the thrusters' scale-factor and misalignment errors: drawn once per seed, own stream
     A_true = true_configuration(geom.positions, geom.plumes, geom.center_of_mass_m, truth,
@@ -146,16 +147,12 @@ def run_from_artifacts(mission, *, designs_dir: str | Path = "designs", kind: st
     files: dict[str, str | bytes] = {"summary.json": _dump(summary),
                                      "timing.json": _dump(timing)}
     if figures and not result.diverged:     # figures belong to the set: rendered aside first
-        import shutil
-
         from .plots import write_figures
-        scratch = scratch_dir(out)
-        try:
-            for p in write_figures(result, mission, scratch):
+
+        with scratch(out) as tmp:           # a full disk here: one line, the old set kept
+            for p in write_figures(result, mission, tmp):
                 files[p.name] = p.read_bytes()
-        finally:
-            shutil.rmtree(scratch, ignore_errors=True)
-    commit_set(out, files)       # summary, timing and figures of one run, switched atomically
+    commit_set(out, files)       # summary, timing and figures of one run, switched atomically       # summary, timing and figures of one run, switched atomically
     return summary, timing, result
 
 
