@@ -126,9 +126,8 @@ def test_budget_into_a_folder_of_user_files_is_refused_and_keeps_them(capsys, ro
 
 
 def test_mc_help_promises_a_sub_folder_per_loop(capsys):
-    with pytest.raises(SystemExit):
-        main(["mc", "--help"])
-    text = " ".join(capsys.readouterr().out.split())
+    assert main(["mc", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split()).replace("sub- folder", "sub-folder")
     assert "one sub-folder per loop" in text and "refused" in text
 
 
