@@ -203,6 +203,7 @@ def test_brief_design_json_and_header_are_written_together(capsys, root, monkeyp
     assert "No space left on device" in line and "previous files are intact" in line
     assert _digests(root / "designs") == before           # pitch.json not replaced alone
     assert not list((root / "designs").glob(".*.tmp"))
-    assert sorted(p.name for p in root.iterdir()) == ["designs", "weights"]   # no stage left
+    assert sorted(p.name for p in root.iterdir()   # no stage left (the set's lock file aside)
+                  if p.name != ".designs.lock") == ["designs", "weights"]
 
 
