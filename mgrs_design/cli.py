@@ -105,6 +105,8 @@ def main(argv=None) -> int:
     program = argv is None
     command = _command_name(argv)
     interrupts.install(command)
+    if program:
+        interrupts.block_at_exit()
     interrupts.set_active(True, command)
     signum = None
     try:

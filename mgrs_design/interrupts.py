@@ -9,9 +9,11 @@ exception would be lost or turned into another one, *defers* it:
 * inside an import (a frame of ``importlib._bootstrap`` on the stack): a C extension's module
   initialisation that sees a ``KeyboardInterrupt`` reports ``ImportError: initialization
   failed`` instead (pybind11 modules of matplotlib, imported by python-control);
-* inside matplotlib or Pillow (a frame of either on the stack): an exception raised in a
-  weak-reference callback or a destructor is printed as "Exception ignored in ..." and
-  swallowed, and the command would carry on and write its files;
+* inside matplotlib, Pillow, llvmlite or CasADi (a frame of one on the stack), or in a
+  destructor: an exception raised in a weak-reference callback (matplotlib's transforms), a
+  destructor, or a ctypes callback (llvmlite's object cache, while numba compiles) is printed
+  as "Exception ignored ..." and swallowed, and the command would carry on and write its
+  files; CasADi's SWIG conversions catch it and raise a ``TypeError`` instead;
 * inside a :func:`deferred` section (the commit of an output set, :mod:`.artifact.files`
   ``signals_held``), whose system calls must not be split.
 
@@ -23,7 +25,9 @@ after one (:func:`raise_if_pending`), so an interrupted command leaves the old s
 
 Outside :func:`mgrs_design.cli.main` (while the CLI module itself is imported, and after the
 command has returned, while the interpreter shuts down) the handler prints the one line and ends
-the process at once (``os._exit``): there is nothing left to clean up there.
+the process at once (``os._exit``): there is nothing left to clean up there. The last moments of
+the interpreter's exit, when it has put back its default handlers, have the signals blocked
+(:func:`block_at_exit`).
 
 Exit status: 130 for SIGINT and 143 for SIGTERM (128 + the signal number, the shell's
 convention). A signal that arrives after an output set was committed says so: the line names
@@ -42,14 +46,15 @@ from contextlib import contextmanager
 
 __all__ = ["Interrupted", "EXIT_STATUS", "install", "uninstall", "pending", "deferred",
            "raise_if_pending", "note_written", "written", "message", "set_active", "reset",
-           "hold", "exit_now"]
+           "hold", "exit_now", "block_at_exit"]
 
 EXIT_STATUS = {signal.SIGINT: 130, signal.SIGTERM: 143}
 """Exit status of a command ended by each signal: 128 + the signal number."""
 
 _WHAT = {signal.SIGINT: "interrupted (Ctrl-C)", signal.SIGTERM: "interrupted (SIGTERM)"}
 _RETRY_S = 0.02
-_DEFERRING_PARTS = (os.sep + "matplotlib" + os.sep, os.sep + "PIL" + os.sep)
+_DEFERRING_PARTS = tuple(os.sep + name + os.sep for name in ("matplotlib", "PIL", "llvmlite",
+                                                             "casadi"))
 
 
 class Interrupted(KeyboardInterrupt):
@@ -155,6 +160,8 @@ def uninstall() -> None:
 
 def _must_defer(frame) -> bool:
     """Whether raising in ``frame`` would lose the exception or change it (see the module)."""
+    if frame is not None and frame.f_code.co_name == "__del__":     # a destructor: "ignored"
+        return True
     while frame is not None:
         name = frame.f_code.co_filename
         if name.startswith("<frozen importlib._bootstrap"):
@@ -205,6 +212,24 @@ def _exit_now(signum: int) -> None:  # pragma: no cover - ends the process
     except BaseException:
         pass
     exit_now(EXIT_STATUS.get(signum, 128 + signum))
+
+
+def block_at_exit() -> None:
+    """Block SIGINT and SIGTERM in the kernel at the very end of the interpreter's exit (an
+    ``atexit`` function registered before the command runs, so it runs last): the interpreter
+    then puts Python's default handlers back while it tears its modules down, and a signal
+    there would end the process by the signal, with no line. Until then :func:`_handler` ends
+    the process with the one line; after it, a signal is discarded with the exiting process."""
+    import atexit
+
+    if not getattr(block_at_exit, "registered", False):
+        block_at_exit.registered = True
+        atexit.register(_block_signals)
+
+
+def _block_signals() -> None:
+    if _main_thread():
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
 
 
 def hold() -> None:
