@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import sys
+
 from ._argtypes import add_out_option, out_sets, seed, sim_hours
 
 __all__ = ["register", "run", "MEMBERS"]

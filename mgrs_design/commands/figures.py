@@ -333,10 +333,9 @@ def _read(designs_dir: Path, root: Path):
 
 def run(args) -> int:
     """Regenerate the figures; 0 on success (errors: see :mod:`mgrs_design.cli`)."""
+    from ..artifact.outputset import commit_set, reading, scratch
     from ..design import load_inputs
     from ..project import Project, find_root
-
-    from ..artifact.outputset import commit_set, reading, scratch
 
     project = Project(find_root(args.root))
     root = project.root
