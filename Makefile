@@ -54,6 +54,9 @@ docs: venv sim-figures
 	$(BIN)/mgrs-design figures --out build/figures
 	cp build/figures/*.png docs/figures/
 	$(BIN)/mgrs-design allocate --figure docs/figures/thrusters_layout.png > /dev/null
+	@# build/mc/<loop>/ of versions that drew mc_<loop>.png outside the set's manifest holds a
+	@# file mc may not replace (docs/export.md, "Output folders"): this target starts afresh
+	rm -rf build/mc
 	@# exit 1 is the documented outcome (not every sample meets every requirement); 2 is an error
 	$(BIN)/mgrs-design mc --loop all --samples 10000 --seed 0 --jobs 2 --search --out build/mc || test $$? -eq 1
 	cp build/mc/*/mc_*.png docs/figures/
