@@ -186,3 +186,4 @@ def test_check_during_design_commits_reports_no_tampering(project, tmp_path):
     assert "changed after" not in check.stderr and "content digest" not in check.stderr, \
         check.stderr
     assert "Traceback" not in check.stderr and check.returncode in (0, 1), check.stderr
+    assert "pitch.json" in check.stdout + check.stderr          # it did read the set
