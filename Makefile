@@ -80,11 +80,14 @@ docs: venv sim-figures
 	cp build/mc/*/mc_*.png docs/figures/
 
 # The validation figures of docs/validation.md, from the current simulator: the 8 h seed-0
-# run of the JSON controllers (docs/figures/sim_*.png) and the 1 h seed-0 noise budget
-# (docs/figures/budget_*.png). Same designs and truth: the same bytes.
+# run of the JSON controllers (docs/figures/sim_*.png), the 8 h seed-0 environment
+# attribution, one run per term switched off (docs/figures/attribution_*.png), and the 1 h
+# seed-0 noise budget (docs/figures/budget_*.png). Same designs and truth: the same bytes.
 sim-figures: venv
 	$(BIN)/mgrs-design simulate --hours 8 --seed 0 --controller json --out build/sim
 	cp build/sim/json/sim_*.png docs/figures/
+	$(BIN)/mgrs-design simulate --hours 8 --seed 0 --controller json --attribute-environment --out build/sim > /dev/null
+	cp build/sim/json_attribution/attribution_*.png docs/figures/
 	$(BIN)/mgrs-design budget --hours 1 --seed 0 --out build/budget
 	cp build/budget/budget_*.png docs/figures/
 

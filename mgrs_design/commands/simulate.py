@@ -1,7 +1,8 @@
 """``mgrs-design simulate [--hours H] [--seed S] [--controller json|c] [--json] [--root DIR]
-[--out DIR] [--fail-thruster I@T] [--outage SENSOR@T+D]``: the closed-loop validation of
-Sec. 7 on the exported artifacts, optionally with one thruster stuck at zero or a DOSS or
-star-tracker outage (``sim/faults.py``; the summary then holds ``faults`` and ``phases``).
+[--out DIR] [--fail-thruster I@T] [--outage SENSOR@T+D] [--environment-off TERM]
+[--attribute-environment]``: the closed-loop validation of Sec. 7 on the exported artifacts,
+optionally with one thruster stuck at zero or a DOSS or star-tracker outage (``sim/faults.py``;
+the summary then holds ``faults`` and ``phases``), or with environment terms switched off.
 
 Reads only ``designs/*.json`` (or, with ``--controller c``, the compiled ``designs/*.h`` checked
 against them) of the project folder (``--root DIR``, else the nearest parent holding
@@ -10,6 +11,14 @@ against them) of the project folder (``--root DIR``, else the nearest parent hol
 time, real-time factor) and the figures ``sim_*.png``; ``--out`` defaults to
 ``<root>/build/simulate``, never the documentation's figures. ``--json`` prints the summary
 merged with the timings. Progress: a bar on a terminal, else one line per stage on stderr.
+
+``--attribute-environment`` runs instead once with every environment term, once with each
+term (drag, srp, erp, magnetic) off and once with the environment off (``sim/attribution.py``),
+and writes ``<out>/<controller>_attribution/attribution.json`` (each run's summary, equal to
+that of ``simulate --environment-off`` the same terms, and its slow yaw offset) and one figure
+per run with a term off, ``attribution_<term>.png`` (``attribution_environment.png``: all off);
+``--json`` prints the report. Exit status 0 when no run diverged (the runs with a term off are
+attributions, not validations: their gates are reported, not judged), 1 when one did.
 
 Exit status: 0 when every requirement gate passes (r_c ASD, residual acceleration, attitude
 angle and rate ASDs, thrust bounds; see docs/validation.md), 1 when one fails (or the loop
@@ -31,6 +40,9 @@ __all__ = ["register", "run", "MEMBERS"]
 
 MEMBERS = ("summary.json", "timing.json", "sim_*.png")
 """The files of one controller's output set (``fnmatch`` patterns)."""
+
+TERMS = ("drag", "srp", "erp", "magnetic")
+"""``--environment-off`` choices: the truth environment's terms (``sim/budget_sources.py``)."""
 
 
 def _noise_scale(items) -> dict[str, float]:
@@ -97,7 +109,62 @@ def register(subparsers) -> None:
     p.add_argument("--outage-mode", choices=("hold", "zero"), default="hold",
                    help="during an outage the controller gets the last live measurement "
                         "(hold, default) or zero")
+    p.add_argument("--environment-off", action="append", default=[], choices=TERMS,
+                   metavar="TERM", help="switch one term of the truth environment off "
+                   "(repeatable): drag (with its torque), srp (with its torque), erp, magnetic")
+    p.add_argument("--attribute-environment", action="store_true",
+                   help="one run per environment term switched off (and none, and all), "
+                        "attribution.json and a figure per term in OUT/<controller>_attribution/")
     p.set_defaults(func=run)
+
+
+def _attribute(args, mission, designs, thrusters, truth_path, root) -> int:
+    """``--attribute-environment``: parse done, one library call, print."""
+    from ..sim.attribution import ATTRIBUTION_MEMBERS, attribution_from_artifacts
+    from ..sim.runner import SimOptions
+
+    clash = [flag for flag, v in (("--fail-thruster", args.fail_thruster),
+                                  ("--outage", args.outage),
+                                  ("--environment-off", args.environment_off),
+                                  ("--noise-scale", args.noise_scale)) if v]
+    if clash:
+        raise InputError("argument", "--attribute-environment", "no fault, noise scaling or "
+                         "term switched off beside it (it switches the terms itself)",
+                         " ".join(clash))
+    name = f"{args.controller}_attribution"
+    _, sets = out_sets(args, root, "simulate", (name,), owns=ATTRIBUTION_MEMBERS)
+
+    def progress(done, total, run):
+        _line(f"run {done}/{total} ({run}) done")
+    report = attribution_from_artifacts(
+        mission, designs_dir=designs, kind=args.controller, out_dir=sets[name],
+        options=SimOptions(hours=args.hours, seed=args.seed), geometry_path=thrusters,
+        root=root, truth_path=truth_path, figures=not args.no_figures, progress=progress)
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print(attribution_text(report, sets[name]))
+    return 1 if report["diverged"] else 0
+
+
+def attribution_text(report: dict, out) -> str:
+    """One line per run: r_c and Euler steady maxima, the yaw offset, the r_c gate ratio."""
+    lines = [f"environment attribution, {report['hours']:g} h, seed {report['seed']}, "
+             f"{report['controller']} controllers; yaw offset: mean yaw over the last "
+             f"{report['offset_fraction']:.0%}"]
+    for name, run in report["runs"].items():
+        s = run["summary"]
+        if s.get("rc_steady_max_m") is None:
+            lines.append(f"  {name:12s} DIVERGED")
+            continue
+        rc = ", ".join(f"{v * 1e9:.0f}" for v in s["rc_steady_max_m"])
+        eu = ", ".join(f"{v:.4f}" for v in s["euler_steady_max_deg"])
+        g = s["gates"]["rc_asd"]
+        lines.append(f"  {name:12s} off {run['off'] or '-'}: r_c max [{rc}] nm, Euler max "
+                     f"[{eu}] deg, yaw offset {run['yaw_offset_deg']:.4f} deg, rc_asd "
+                     f"{g['value'] / g['requirement']:.3f}x")
+    lines.append(f"files in {out}")
+    return "\n".join(lines)
 
 
 def run(args) -> int:
@@ -142,6 +209,8 @@ def run(args) -> int:
             if outage.start_s >= 3600.0 * args.hours:
                 raise InputError("argument", "--outage", f"T within the run "
                                  f"(< {args.hours:g} h)", args.outage)
+    if args.attribute_environment:
+        return _attribute(args, mission, designs, thrusters, truth_path, root)
     out_dir, _ = out_sets(args, root, "simulate", (args.controller,), owns=MEMBERS)
     bar = None
     if sys.stderr.isatty():
@@ -160,11 +229,16 @@ def run(args) -> int:
             if tenth > marks[0]:
                 marks[0] = tenth
                 _line(f"simulated {done * 100 // max(total, 1)} % ({done} of {total} steps)")
+    truth = None
+    if args.environment_off:
+        from ..sim.attribution import switch_off
+        from ..sim.truth_config import load_truth
+        truth = switch_off(load_truth(truth_path), args.environment_off)
     try:
         summary, timing, _ = run_from_artifacts(
             mission, designs_dir=designs, kind=args.controller, out_dir=out_dir,
             options=SimOptions(**kw), geometry_path=thrusters, root=root,
-            figures=not args.no_figures, progress=progress, truth_path=truth_path,
+            figures=not args.no_figures, progress=progress, truth=truth, truth_path=truth_path,
             noise_scale=noise_scale, failure=failure, outage=outage)
     finally:
         if bar is not None:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-__all__ = ["SOURCES", "NOISE_SOURCES", "ENVIRONMENT_SOURCES", "isolate"]
+__all__ = ["SOURCES", "NOISE_SOURCES", "ENVIRONMENT_SOURCES", "ENVIRONMENT_FIELDS", "isolate"]
 
 NOISE_SOURCES = ("thruster", "quantization", "doss", "attitude_sensor", "direct")
 ENVIRONMENT_SOURCES = ("drag", "srp", "erp", "magnetic")
@@ -22,8 +22,9 @@ SOURCES = NOISE_SOURCES + ENVIRONMENT_SOURCES
 
 _NOISE_FIELDS = {"thruster": "thruster_floor_n_rthz", "doss": "doss_floor_m_rthz",
                  "attitude_sensor": "attitude_sensor_rad_rthz", "direct": "direct_asd_m_s2_rthz"}
-_ENV_FIELDS = {"drag": ("drag_mean_n",), "srp": ("srp_n",), "erp": ("erp_radial_n",),
+ENVIRONMENT_FIELDS = {"drag": ("drag_mean_n",), "srp": ("srp_n",), "erp": ("erp_radial_n",),
                "magnetic": ("magnetic_torque_max_nm",)}
+"""The stand-in's fields of each environment term (zeroed when the term is off)."""
 
 
 def isolate(truth, source: str | None):
@@ -36,7 +37,7 @@ def isolate(truth, source: str | None):
     if source is not None and source not in SOURCES:
         raise ValueError(f"isolate: expected a source in {list(SOURCES)}, found {source!r}")
     kw = {f: 0.0 for name, f in _NOISE_FIELDS.items() if name != source}
-    for name, fields in _ENV_FIELDS.items():
+    for name, fields in ENVIRONMENT_FIELDS.items():
         if name != source:
             kw.update({f: 0.0 for f in fields})
     off = tuple(name for name in ENVIRONMENT_SOURCES if name != source)

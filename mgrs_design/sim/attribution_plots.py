@@ -1,0 +1,121 @@
+"""Figures of the environment attribution: one per run with a term (or the environment) off.
+
+``attribution_<name>.png`` for each run of :data:`.attribution.RUNS` but the all-terms one
+(``drag``, ``srp``, ``erp``, ``magnetic``, ``environment``): on the left the steady-state
+r_c components and the yaw angle over time, the run with the term off drawn over the
+all-terms run (each as its envelope, the minimum and maximum of every ``bin`` of samples, so
+no peak is lost to thinning); on the right the r_c steady maxima per axis, the Euler steady
+maxima and the slow yaw offset of both runs side by side.
+
+Plot layer only (matplotlib, Agg backend); the numbers come from
+:func:`~.attribution.attribute_environment`. PNG files carry no timestamp or version metadata,
+so the same runs give the same bytes.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["write_attribution_figures", "attribution_figure_names"]
+
+_TITLES = {"drag": "without drag (and its torque)", "srp": "without SRP (and its torque)",
+           "erp": "without ERP", "magnetic": "without the magnetic torque",
+           "environment": "without any environment"}
+_BINS = 1500
+
+
+def attribution_figure_names(report: dict) -> list[str]:
+    """``attribution_<name>.png`` for every run of ``report`` but ``all``."""
+    return [f"attribution_{n}.png" for n in report["runs"] if n != "all"]
+
+
+def _envelope(t, y, bins: int = _BINS):
+    """Per bin of samples: the bin's mid time, minimum and maximum of ``y``."""
+    k = max(1, len(t) // bins)
+    m = len(t) // k
+    tt = t[:m * k].reshape(m, k).mean(1)
+    yy = y[:m * k].reshape(m, k)
+    return tt, yy.min(1), yy.max(1)
+
+
+def _plain(ax) -> None:
+    from matplotlib.ticker import ScalarFormatter
+    fmt = ScalarFormatter(useOffset=False)
+    fmt.set_scientific(False)
+    ax.yaxis.set_major_formatter(fmt)
+    ax.grid(True, alpha=0.3)
+
+
+def _bars(ax, labels, base, other, name, ylabel, fmt):
+    x = np.arange(len(labels))
+    ax.bar(x - 0.2, base, 0.4, color="0.6", label="every term")
+    ax.bar(x + 0.2, other, 0.4, color="C3", label=name)
+    for dx, vals in ((-0.2, base), (0.2, other)):
+        for xi, v in zip(x, vals):
+            ax.annotate(format(v, fmt), (xi + dx, v), ha="center",
+                        va="bottom" if v >= 0 else "top", fontsize=6)
+    ax.set_xticks(x, labels, fontsize=7)
+    ax.set_ylabel(ylabel, fontsize=8)
+    ax.axhline(0.0, color="k", lw=0.6)
+    _plain(ax)
+
+
+def write_attribution_figures(report: dict, traces: dict, out_dir: str | Path) -> list[Path]:
+    """Write :func:`attribution_figure_names` into ``out_dir``; return their paths."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    base = report["runs"]["all"]
+    tb, rb, tab, eb, kb, kab = traces["all"]
+    paths = []
+    for fname in attribution_figure_names(report):
+        name = fname[len("attribution_"):-len(".png")]
+        run = report["runs"][name]
+        t, r, ta, e, k0, k0a = traces[name]
+        title = _TITLES.get(name, f"without {name}")
+        fig = plt.figure(figsize=(11, 7.5))
+        gs = fig.add_gridspec(4, 3, width_ratios=[2.4, 2.4, 1.6])
+        series = [(rb[:, i] * 1e9, r[:, i] * 1e9, tb, t, kb, k0, f"r_c,{a} (nm)")
+                  for i, a in enumerate("xyz")]
+        series.append((np.degrees(eb[:, 2]), np.degrees(e[:, 2]), tab, ta,
+                       kab, k0a,
+                       "yaw psi (deg)"))
+        for row, (yb, yo, tbs, tos, kbs, kos, lab) in enumerate(series):
+            ax = fig.add_subplot(gs[row, :2])
+            for tt, yy, kk, col, lbl in ((tbs, yb, kbs, "0.55", "every term"),
+                                         (tos, yo, kos, "C3", title)):
+                th, lo, hi = _envelope(tt[kk:] / 3600.0, yy[kk:])
+                ax.fill_between(th, lo, hi, facecolor=col, edgecolor=col, alpha=0.6, lw=0.5,
+                                label=lbl)
+            ax.set_ylabel(lab, fontsize=8)
+            _plain(ax)
+            if row == 0:
+                ax.legend(loc="upper right", fontsize=7, ncol=2)
+            if row == 3:
+                ax.set_xlabel("time (h), steady state (the gates' record)")
+        sb, so = base["summary"], run["summary"]
+        _bars(fig.add_subplot(gs[0:2, 2]), ["x", "y", "z"],
+              np.array(sb["rc_steady_max_m"]) * 1e9, np.array(so["rc_steady_max_m"]) * 1e9,
+              title, "r_c steady max (nm)", ".0f")
+        _bars(fig.add_subplot(gs[2, 2]), ["pitch", "roll", "yaw"], sb["euler_steady_max_deg"],
+              so["euler_steady_max_deg"], title, "Euler steady max (deg)", ".4f")
+        ax = fig.add_subplot(gs[3, 2])
+        _bars(ax, ["yaw"], [base["yaw_offset_deg"]], [run["yaw_offset_deg"]], title,
+              "yaw offset (deg)", ".4f")
+        ax.set_title(f"slow yaw offset: mean, last {report['offset_fraction']:.0%} of "
+                     "the run", fontsize=7)
+        fig.suptitle(f"Environment attribution, {title}: {report['hours']:g} h, seed "
+                     f"{report['seed']}, {report['controller']} controllers (grey: every term)",
+                     fontsize=10)
+        fig.tight_layout()
+        p = out / fname
+        fig.savefig(p, dpi=110, metadata={"Software": None})
+        plt.close(fig)
+        paths.append(p)
+    return paths
+
