@@ -86,7 +86,8 @@ def register(subparsers) -> None:
     p.add_argument("--root", default=None,
                    help="project folder (default: the nearest parent holding weights/mission.toml)")
     p.add_argument("--designs", default=None, help="artifact folder (default <root>/designs)")
-    add_out_option(p, "simulate", layout="; files go to OUT/<controller>/")
+    add_out_option(p, "simulate", layout="; files go to OUT/<controller>/, with "
+                   "--attribute-environment to OUT/<controller>_attribution/")
     p.add_argument("--mission", default=None,
                    help="mission file (default <root>/weights/mission.toml)")
     p.add_argument("--thrusters", default=None,
