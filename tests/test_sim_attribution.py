@@ -95,3 +95,18 @@ def test_switch_off_refuses_an_unknown_term_and_keeps_terms_already_off():
     t = switch_off(switch_off(truth, ["srp"]), ["drag"])
     assert t.environment.off == ("drag", "srp")
     assert t.srp_n == 0.0 and t.drag_mean_n == 0.0 and truth.srp_n > 0.0
+
+
+def test_a_diverged_run_is_named_and_no_figure_is_drawn(mission, tmp_path):
+    from mgrs_design.sim.attribution import attribution_from_artifacts
+    from mgrs_design.sim.runner import SimOptions
+
+    # a 1 nm housing: every run leaves it at once (the r_c divergence bound)
+    opt = SimOptions(hours=0.06, seed=0, rc_limit_m=1e-9)
+    report = attribution_from_artifacts(
+        mission, designs_dir=ROOT / "designs", out_dir=tmp_path / "a", options=opt,
+        geometry_path=ROOT / "weights" / "thrusters.toml", root=ROOT, truth=load_truth())
+    assert report["diverged"] == [n for n, _ in RUNS]
+    assert all(r["yaw_offset_deg"] is None for r in report["runs"].values())
+    assert sorted(p.name for p in (tmp_path / "a").iterdir()
+                  if p.suffix in (".json", ".png")) == ["attribution.json"]
