@@ -123,11 +123,16 @@ class Table:
         if key not in self.data:
             if default is not _MISSING:
                 return default
-            raise InputError(self.source, self.where(key), "this key to be present", "<missing>")
+            raise self.fail(key, "this key to be present", "<missing>")
         return self.data[key]
 
     def fail(self, key: str, expected: str, found: Any) -> InputError:
-        """Build the error for ``key`` (raise it yourself)."""
+        """Build the error for ``key`` (raise it yourself); for a missing ``key`` next to an
+        unknown key spelled like it, the error names that key (``did you mean gain?``)."""
+        typo = self._typo_of(key) if key not in self.data else None
+        if typo is not None:
+            return InputError(self.source, self.where(typo), f"a known key (did you mean "
+                              f"{key}?)", f"<unknown key {typo!r}>")
         return InputError(self.source, self.where(key), expected, found)
 
     # -- typed readers ---------------------------------------------------------------------
@@ -188,11 +193,23 @@ class Table:
         """The value as parsed, marked as read (for callers that validate it themselves)."""
         return self._get(key, default)
 
+    def _typo_of(self, key: str) -> str | None:
+        """The unread key of this table closest to ``key`` (``difflib``), if one is close."""
+        import difflib
+
+        others = [k for k in self.data if isinstance(k, str) and k not in self._read]
+        near = difflib.get_close_matches(key, others, n=1, cutoff=0.7)
+        return near[0] if near else None
+
     def done(self) -> None:
-        """Refuse any key that was not read."""
+        """Refuse any key that was not read, naming the nearest key read (``difflib``)."""
+        import difflib
+
         unknown = sorted(set(self.data) - self._read)
         if unknown:
-            raise InputError(self.source, self.where(unknown[0]), "a known key (check spelling)",
+            near = difflib.get_close_matches(str(unknown[0]), sorted(self._read), n=1)
+            hint = f"did you mean {near[0]}?" if near else "check spelling"
+            raise InputError(self.source, self.where(unknown[0]), f"a known key ({hint})",
                              f"<unknown key {unknown[0]!r}>")
 
     def _check_number(self, key, value, *, min, max, positive, nonnegative, item=False,

@@ -38,6 +38,7 @@ from .linsys import as_arrays, balance_states, finite_or_none, scale_states
 from .interconnect import (LOOPS, generalized_plant, partition, partitioned_plant,
                            signal_names)
 from .mission import Mission, load_mission
+from .project import loop_name
 from .shaping import LoopWeights, load_weights
 
 __all__ = [
@@ -53,10 +54,8 @@ DESIGNS_DIR = Path("designs")
 
 
 def weight_file(loop: str) -> Path:
-    """``weights/<loop>.toml``, relative to the repository root."""
-    if loop not in LOOPS:
-        raise ValueError(f"loop: expected one of {LOOPS}, found {loop!r}")
-    return Path("weights") / f"{loop}.toml"
+    """``weights/<loop>.toml``, relative to the repository root (either spelling of the loop)."""
+    return Path("weights") / f"{loop_name(loop, choices=LOOPS)}.toml"
 
 
 @dataclass(frozen=True)
@@ -98,6 +97,7 @@ def load_inputs(loop: str, root: str | Path = ".") -> DesignInputs:
     from .config import recording_reads
 
     root = Path(root)
+    loop = loop_name(loop, choices=LOOPS)
     with recording_reads() as parsed:      # provenance = sha256 of the bytes parsed here
         mission = load_mission(root / MISSION_FILE)
         row_norms = np.asarray(row_l1_norms(configuration_matrix(load_geometry(

@@ -20,7 +20,7 @@ from pathlib import Path
 from .errors import InputError
 
 __all__ = ["Project", "find_root", "MARKER", "WEIGHTS_DIR", "DESIGNS_DIR", "BUILD_DIR",
-           "LOOP_FILES", "DESIGN_COMMAND", "INIT_COMMAND"]
+           "LOOP_FILES", "LOOPS", "loop_name", "DESIGN_COMMAND", "INIT_COMMAND"]
 
 WEIGHTS_DIR = Path("weights")
 DESIGNS_DIR = Path("designs")
@@ -31,6 +31,44 @@ MARKER = WEIGHTS_DIR / "mission.toml"
 LOOP_FILES = {"drag_free": "drag_free.toml", "pitch": "pitch.toml", "roll_yaw": "roll_yaw.toml"}
 """Weight file of each loop, under ``weights/``."""
 
+LOOPS = tuple(LOOP_FILES)
+"""The loop names as printed everywhere (file stems, artifact keys, Python identifiers)."""
+
+
+def loop_name(name: str, *, key: str = "loop", choices: tuple[str, ...] = LOOPS) -> str:
+    """The one spelling of a loop name: ``drag-free`` and ``drag_free`` are both ``drag_free``.
+
+    The command line, the Python API and the weight files accept either spelling; every
+    message, file and artifact uses the one returned here.
+
+    Parameters
+    ----------
+    name : str
+        A loop name as the user wrote it.
+    key : str
+        How a refusal names the value (``"loop"`` in Python, ``"--loop"`` on the command line).
+    choices : tuple of str
+        The accepted names in their printed spelling (default :data:`LOOPS`).
+
+    Returns
+    -------
+    str
+        ``name`` with ``-`` read as ``_``, one of ``choices``.
+
+    Raises
+    ------
+    InputError
+        ``name`` is not a loop name in either spelling (the nearest one is suggested).
+    """
+    import difflib
+
+    canonical = name.replace("-", "_") if isinstance(name, str) else name
+    if canonical in choices:
+        return canonical
+    near = difflib.get_close_matches(str(canonical), choices, n=1)
+    hint = f"; did you mean {near[0]}?" if near else ""
+    raise InputError("argument", key, f"one of {', '.join(choices)} ('-' or '_'){hint}", name)
+
 DESIGN_COMMAND = "mgrs-design design all"
 """What messages tell a user to run when designs are missing or stale."""
 
@@ -38,7 +76,8 @@ INIT_COMMAND = "mgrs-design init DIR"
 """What messages tell a user to run when there is no project folder."""
 
 
-def find_root(root: str | Path | None = None, start: str | Path | None = None) -> Path:
+def find_root(root: str | Path | None = None, start: str | Path | None = None, *,
+              name: str = "--root") -> Path:
     """The project folder: ``root`` if given, else the nearest parent of ``start`` with a mission.
 
     Parameters
@@ -47,6 +86,8 @@ def find_root(root: str | Path | None = None, start: str | Path | None = None) -
         The folder the user named (``--root DIR``); it must hold ``weights/mission.toml``.
     start : path-like, optional
         Where the upward search begins (default: the current directory).
+    name : str
+        How messages name ``root``: ``"--root"`` for the command line, ``"root"`` from Python.
 
     Returns
     -------
@@ -63,7 +104,7 @@ def find_root(root: str | Path | None = None, start: str | Path | None = None) -
         path = Path(root).expanduser().resolve()
         if not (path / MARKER).is_file():
             found = "<no such directory>" if not path.is_dir() else f"<no {MARKER}>"
-            raise InputError(str(path), "--root", f"a project folder holding {MARKER} "
+            raise InputError(str(path), name, f"a project folder holding {MARKER} "
                              f"(create one with {INIT_COMMAND})", found)
         return path
     here = Path.cwd() if start is None else Path(start)
@@ -72,7 +113,8 @@ def find_root(root: str | Path | None = None, start: str | Path | None = None) -
         if (folder / MARKER).is_file():
             return folder
     raise InputError(str(here), "<project>", f"a folder holding {MARKER} here or in a parent "
-                     f"(create one with {INIT_COMMAND}, or pass --root DIR)",
+                     f"(create one with {INIT_COMMAND}, or pass "
+                     f"{'--root DIR' if name.startswith('-') else name + '=DIR'})",
                      f"<no {MARKER}>")
 
 
@@ -106,11 +148,9 @@ class Project:
         return self.weights_dir / "thrusters.toml"
 
     def weight_file(self, loop: str) -> Path:
-        """``weights/<loop>.toml`` of ``loop`` (``drag_free``, ``pitch`` or ``roll_yaw``)."""
-        try:
-            return self.weights_dir / LOOP_FILES[loop]
-        except KeyError:
-            raise InputError("argument", "loop", f"one of {sorted(LOOP_FILES)}", loop) from None
+        """``weights/<loop>.toml`` of ``loop`` (``drag_free``, ``pitch`` or ``roll_yaw``, or
+        with ``-``: :func:`loop_name`)."""
+        return self.weights_dir / LOOP_FILES[loop_name(loop)]
 
     @property
     def designs_dir(self) -> Path:
@@ -118,8 +158,7 @@ class Project:
 
     def design_file(self, loop: str) -> Path:
         """``designs/<loop>.json``."""
-        self.weight_file(loop)                # validates the loop name
-        return self.designs_dir / f"{loop}.json"
+        return self.designs_dir / f"{loop_name(loop)}.json"
 
     @property
     def build_dir(self) -> Path:

@@ -44,7 +44,7 @@ from threadpoolctl import threadpool_limits
 from .design import DesignInputs, DesignResult, artifact_document, synthesize
 from .errors import ConvergenceError, InputError
 from .mission import Mission, load_mission
-from .project import LOOP_FILES, Project, find_root
+from .project import LOOP_FILES, Project, find_root, loop_name
 
 __all__ = ["WeightSpec", "weight", "makeweight", "TuningProject", "TunedDesign", "load_project",
            "compare", "Comparison", "COMPARED", "register_figure", "WEIGHT_NAMES"]
@@ -206,12 +206,17 @@ def _set(data: dict, name: str, table: dict) -> None:
     node[parts[-1]] = table
 
 
-def _check_name(loop: str, name: str) -> None:
-    if loop not in WEIGHT_NAMES:
-        raise InputError("argument", "loop", f"one of {sorted(WEIGHT_NAMES)}", loop)
+def _check_name(loop: str, name: str) -> str:
+    """``loop`` in its one spelling (:func:`~mgrs_design.project.loop_name`), ``name`` checked."""
+    loop = loop_name(loop)
     if name not in WEIGHT_NAMES[loop]:
-        raise InputError("argument", "weight", f"one of {list(WEIGHT_NAMES[loop])} for {loop}",
-                         name)
+        import difflib
+
+        near = difflib.get_close_matches(str(name), WEIGHT_NAMES[loop], n=1)
+        hint = f"; did you mean {near[0]}?" if near else ""
+        raise InputError("argument", "name", f"one of {list(WEIGHT_NAMES[loop])} for {loop}"
+                         f"{hint}", name)
+    return loop
 
 
 @dataclass(frozen=True)
@@ -241,12 +246,12 @@ class TuningProject:
 
     def weight(self, loop: str, name: str) -> WeightSpec:
         """The weight ``name`` (``"w_u"``, ``"w_d.x"``, ...) of ``loop``, as a spec."""
-        _check_name(loop, name)
+        loop = _check_name(loop, name)
         return WeightSpec(_get(self.data[loop], name))
 
     def with_weight(self, loop: str, name: str, spec: WeightSpec) -> "TuningProject":
         """A project with one weight replaced, checked now (InputError as the loader's)."""
-        _check_name(loop, name)
+        loop = _check_name(loop, name)
         new = _freeze(dict(self.data[loop]))
         _set(new, name, spec.table)
         out = replace(self, data={**self.data, loop: new})
@@ -255,12 +260,14 @@ class TuningProject:
 
     def edited(self, loop: str) -> bool:
         """Whether ``loop``'s weights differ from its weight file as read."""
+        loop = loop_name(loop)
         return self.data[loop] != self.files[loop]
 
     def loop_weights(self, loop: str):
         """The checked :class:`~mgrs_design.shaping.LoopWeights` of ``loop``."""
         from .shaping import loop_weights_from_data
 
+        loop = loop_name(loop)
         path = self.project.weight_file(loop)
         src = str(path) + (" (edited)" if self.edited(loop) else "")
         return loop_weights_from_data(self.data[loop], src, self.mission, self.row_norms,
@@ -270,6 +277,7 @@ class TuningProject:
         """The :class:`~mgrs_design.design.DesignInputs` of ``loop`` with the edited weights."""
         from .design import MISSION_FILE, THRUSTER_FILE, weight_file
 
+        loop = loop_name(loop)
         return DesignInputs(loop, self.root, self.mission, self.loop_weights(loop),
                             self.row_norms, (MISSION_FILE, THRUSTER_FILE, weight_file(loop)))
 
@@ -280,6 +288,7 @@ class TuningProject:
         Parameters
         ----------
         loop : {"drag_free", "pitch", "roll_yaw"}
+            Either spelling (``"drag-free"`` is ``"drag_free"``).
         warm_start : TunedDesign, optional
             A previous design of the same loop: the gamma bisection starts from the bracket
             ``(gamma_prev / (1 + warm_margin), gamma_prev * (1 + warm_margin))`` instead of
@@ -293,6 +302,7 @@ class TuningProject:
         """
         if not (math.isfinite(warm_margin) and warm_margin > 0):
             raise InputError("argument", "warm_margin", "a relative margin > 0", warm_margin)
+        loop = loop_name(loop)
         inp = self.inputs(loop)
         warm = False
         with threadpool_limits(limits=1, user_api="blas"):
@@ -315,7 +325,13 @@ class TuningProject:
 
 
 def load_project(root: str | Path | None = None) -> TuningProject:
-    """Read and check a project folder's inputs (``--root`` rules: :func:`find_root`).
+    """Read and check a project folder's inputs (the folder rule of :func:`find_root`).
+
+    Parameters
+    ----------
+    root : path-like, optional
+        The project folder (default: the nearest parent of the current directory holding
+        ``weights/mission.toml``).
 
     Raises
     ------
@@ -325,7 +341,7 @@ def load_project(root: str | Path | None = None) -> TuningProject:
     from .config import load_toml
     from .thrusters import configuration_matrix, load_geometry, row_l1_norms
 
-    proj = Project(find_root(root))
+    proj = Project(find_root(root, name="root"))
     mission = load_mission(proj.mission_file)
     row_norms = np.asarray(row_l1_norms(configuration_matrix(load_geometry(
         proj.thrusters_file))), dtype=float)

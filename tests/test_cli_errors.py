@@ -60,7 +60,7 @@ def test_brief_unknown_flag_is_one_line_naming_it(capsys):
 
 def test_brief_unknown_loop_name_is_one_line(capsys):
     line = _one_line(capsys, "plant", "yaw")
-    assert "invalid choice: 'yaw'" in line and "roll-yaw" in line
+    assert "invalid choice: 'yaw'" in line and "roll_yaw" in line
 
 
 def test_brief_missing_command_is_one_line(capsys):

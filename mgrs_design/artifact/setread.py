@@ -86,7 +86,19 @@ def _parse_manifest(raw: bytes, mpath: Path) -> dict:
     return {"schema": SET_SCHEMA, "files": files, "set_sha256": recorded}
 
 
+def _no_set_yet(target: Path) -> bool:
+    """Whether ``target`` holds no set at all: absent, or nothing in it but hidden files."""
+    try:
+        return not any(not p.name.startswith(".") for p in target.iterdir())
+    except FileNotFoundError:
+        return True
+    except OSError:
+        return False
+
+
 def _manifest_bytes(target: Path) -> bytes:
+    if not (target / MANIFEST_NAME).exists() and _no_set_yet(target):
+        raise ArtifactError(f"{target}: no designs yet: run {DESIGN_COMMAND}")
     return read_file_bytes(target / MANIFEST_NAME, "the manifest of the output set",
                            missing=f" (an incomplete or hand-assembled set); run {DESIGN_COMMAND}")
 

@@ -35,7 +35,7 @@ from __future__ import annotations
 import argparse
 import math
 
-__all__ = ["seed", "count", "positive_int", "positive_float", "nonnegative_float",
+__all__ = ["loop_choice", "seed", "count", "positive_int", "positive_float", "nonnegative_float",
            "relative_tolerance", "mc_samples", "sim_hours", "MEMORY_BUDGET_BYTES",
            "MC_BYTES_PER_SAMPLE", "MC_MAX_SAMPLES", "SIM_BYTES_PER_HOUR", "SIM_MAX_HOURS",
            "add_root_option", "add_out_option", "add_input_options", "out_sets", "project_of",
@@ -90,6 +90,15 @@ def _integer_at_least(text: str, low: int) -> int:
     if value < low:
         raise _fail(expected, text)
     return value
+
+
+def loop_choice(text: str) -> str:
+    """A loop name in either spelling (``drag-free`` or ``drag_free``) as the one printed.
+
+    Used as ``type=`` with ``choices`` in the printed spelling, so argparse accepts both and
+    lists one (:func:`mgrs_design.project.loop_name` is the same rule for Python and files).
+    """
+    return text.replace("-", "_")
 
 
 def seed(text: str) -> int:

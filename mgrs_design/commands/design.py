@@ -24,17 +24,18 @@ from ..errors import AssumptionError, CertificationError, ConvergenceError
 
 __all__ = ["register", "run", "LOOP_CHOICES", "format_summary"]
 
-LOOP_CHOICES = {"drag-free": ("drag_free",), "pitch": ("pitch",), "roll-yaw": ("roll_yaw",),
+LOOP_CHOICES = {"drag_free": ("drag_free",), "pitch": ("pitch",), "roll_yaw": ("roll_yaw",),
                 "all": ("drag_free", "pitch", "roll_yaw")}
 """Command-line loop name -> loops designed."""
 
 def register(subparsers) -> None:
-    from ._argtypes import add_root_option
+    from ._argtypes import add_root_option, loop_choice
 
     p = subparsers.add_parser("design", help="synthesize the H-infinity controllers and write "
                               "designs/*.json and designs/*.h",
                               description=__doc__.split("\n\n")[1])
-    p.add_argument("loop", choices=tuple(LOOP_CHOICES), help="loop to design, or all")
+    p.add_argument("loop", type=loop_choice, choices=tuple(LOOP_CHOICES),
+                   help="loop to design, or all (drag-free and drag_free are one name)")
     add_root_option(p)
     p.add_argument("--dry-run", action="store_true",
                    help="synthesize and validate, write nothing")

@@ -22,14 +22,14 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from ._argtypes import add_out_option, mc_samples, out_sets, positive_int, relative_tolerance, seed
+from ._argtypes import add_out_option, loop_choice, mc_samples, out_sets, positive_int, relative_tolerance, seed
 
 __all__ = ["register", "run", "DEFAULT_OUT", "LOOP_CHOICES", "MEMBERS"]
 
 DEFAULT_OUT = Path("build") / "mc"
 """Default output directory under the project root (ignored by git)."""
 
-LOOP_CHOICES = {"drag-free": ("drag_free",), "pitch": ("pitch",), "roll-yaw": ("roll_yaw",),
+LOOP_CHOICES = {"drag_free": ("drag_free",), "pitch": ("pitch",), "roll_yaw": ("roll_yaw",),
                 "all": ("drag_free", "pitch", "roll_yaw")}
 
 MEMBERS = ("samples.csv", "summary.json", "mc_*.png")
@@ -41,8 +41,8 @@ _JOBS = positive_int(1024, "local worker processes")
 def register(subparsers) -> None:
     p = subparsers.add_parser("mc", help="Monte Carlo robustness over the uncertainty model",
                               description=" ".join(__doc__.split("\n\n")[1].split()))
-    p.add_argument("--loop", default="drag-free", choices=list(LOOP_CHOICES),
-                   help="loop to analyse (default drag-free)")
+    p.add_argument("--loop", default="drag_free", type=loop_choice, choices=list(LOOP_CHOICES),
+                   help="loop to analyse (default drag_free; drag-free is the same name)")
     p.add_argument("--samples", type=mc_samples, default=10000,
                    help="number of samples per loop (default 10000)")
     p.add_argument("--seed", type=seed, default=0, help="seed of numpy.random.default_rng (default 0)")

@@ -22,9 +22,9 @@ from ..models import drag_free_plant, pitch_plant, roll_yaw_plant
 __all__ = ["register", "run", "plant_summary", "signal_unit", "PLANTS"]
 
 PLANTS = {
-    "drag-free": (drag_free_plant, "eq. (21): normalized thrust u_T to drag-free error r_c"),
+    "drag_free": (drag_free_plant, "eq. (21): normalized thrust u_T to drag-free error r_c"),
     "pitch": (pitch_plant, "eq. (25a): torque M_x to pitch angle theta"),
-    "roll-yaw": (roll_yaw_plant, "eq. (25b, c): torques [M_y, M_z] to roll, yaw [phi, psi]"),
+    "roll_yaw": (roll_yaw_plant, "eq. (25b, c): torques [M_y, M_z] to roll, yaw [phi, psi]"),
 }
 """Plant name -> (builder taking a Mission, one-line description)."""
 
@@ -58,7 +58,8 @@ def plant_summary(name: str, mission) -> dict:
 
     Parameters
     ----------
-    name : {"drag-free", "pitch", "roll-yaw"}
+    name : {"drag_free", "pitch", "roll_yaw"}
+        Either spelling (``"drag-free"`` is ``"drag_free"``).
     mission : Mission
 
     Returns
@@ -67,6 +68,9 @@ def plant_summary(name: str, mission) -> dict:
         Keys ``plant``, ``A``, ``B``, ``C``, ``D``, ``states``, ``inputs``, ``outputs``,
         ``input_units``, ``output_units``, ``poles_real``, ``poles_imag``.
     """
+    from ..project import loop_name
+
+    name = loop_name(name, key="name", choices=tuple(PLANTS))
     builder, _ = PLANTS[name]
     sys = builder(mission)
     poles = _sorted_poles(np.asarray(sys.A))
@@ -104,12 +108,13 @@ def _format_text(summary: dict, source: str) -> str:
 
 def register(subparsers) -> None:
     """Add the ``plant`` sub-command."""
-    from ._argtypes import add_input_options, add_root_option
+    from ._argtypes import add_input_options, add_root_option, loop_choice
 
     p = subparsers.add_parser("plant", help="print a linearized plant (eq. 21, 25) and its poles",
                               description="Print a linearized plant of the paper (eq. 21, 25): its "
                               "matrices, signal names with units and open-loop poles.")
-    p.add_argument("which", choices=sorted(PLANTS), help="which plant")
+    p.add_argument("which", type=loop_choice, choices=sorted(PLANTS),
+                   help="which plant (drag-free and drag_free are one name)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_root_option(p)
     add_input_options(p, thrusters=False)

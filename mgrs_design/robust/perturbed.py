@@ -80,8 +80,11 @@ class Coordinates:
 def coordinates(space: ParameterSpace, scale: float = 1.0) -> Coordinates:
     """The normalized coordinates of ``space``; ``scale`` widens (or shrinks) every half-width."""
     k = np.array([_RECIPROCAL.get(n, 0.0) for n in space.names])
-    a = np.where(k > 0, k / space.upper, space.lower)
-    b = np.where(k > 0, k / space.lower, space.upper)
+    recip = k > 0               # phi = k / theta only where theta > 0 (a time or delay range)
+    a = np.array(space.lower, dtype=float)
+    b = np.array(space.upper, dtype=float)
+    a[recip] = k[recip] / np.asarray(space.upper, dtype=float)[recip]
+    b[recip] = k[recip] / np.asarray(space.lower, dtype=float)[recip]
     return Coordinates(space, k, 0.5 * (a + b), 0.5 * scale * (b - a))
 
 

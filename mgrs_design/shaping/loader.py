@@ -70,6 +70,7 @@ import numpy as np
 
 from ..config import Table, load_toml
 from ..errors import InputError
+from ..project import loop_name
 from .levels import LINE_LEVEL_NAMES, named_levels
 from .weights import (LOOP_AXES, TWO_PI, ControllerReduction, LoopWeights, Section, Weight,
                       weight_response)
@@ -384,7 +385,13 @@ def loop_weights_from_data(data: Mapping, source: str, mission, row_norms: Seque
     """:func:`load_weights` on an already parsed weight file (``data``, named ``source``)."""
     src = str(source)
     top = Table(src, "", data)
-    name = top.string("loop", choices=tuple(LOOP_AXES))
+    name = top.string("loop")
+    try:                    # drag-free and drag_free are one loop (project.loop_name)
+        name = loop_name(name, choices=tuple(LOOP_AXES))
+    except InputError as exc:
+        raise top.fail("loop", exc.expected, name) from None
+    if loop is not None:
+        loop = loop_name(loop, choices=tuple(LOOP_AXES))
     if loop is not None and name != loop:
         raise top.fail("loop", f"{loop!r} (this file is read for the {loop} loop)", name)
     seg = (top.number("welch_segment_s", min=1.0, max=1e8,

@@ -23,7 +23,7 @@ from ..artifact.outputset import commit_set, reading, scratch
 from ..artifact.steppers import CStepper
 from ..errors import ArtifactError, InputError
 from .runner import LoopController, SimOptions, simulate, true_configuration
-from .summary import GATE_NAMES, summarize
+from .summary import GATE_NAMES, GATE_UNITS, summarize
 from .truth_config import load_truth
 
 __all__ = ["LOOP_SIZES", "CStepper", "load_controllers", "run_from_artifacts", "summary_text"]
@@ -221,9 +221,10 @@ def summary_text(summary: dict, timing: dict) -> str:
             continue
         where = "" if g.get("frequency_hz") is None else (
             f" at {g['frequency_hz']:.3g} Hz, axis {axes[g['axis']]}")
-        ratio = "" if "ratio" not in g else f" ({g['ratio']:.2f} x the requirement)"
-        lines.append(f"gate {name}: {'pass' if g['passed'] else 'FAIL'}, {g['value']:.3g} vs "
-                     f"{g['requirement']:.3g}{ratio}{where}")
+        ratio = "" if g.get("ratio") is None else f" ({g['ratio']:.2g} x the requirement)"
+        unit = GATE_UNITS[name]
+        lines.append(f"gate {name}: {'pass' if g['passed'] else 'FAIL'}, {g['value']:.3g} "
+                     f"{unit} vs {g['requirement']:.3g} {unit}{ratio}{where}")
     lines.append(f"allocation median {timing.get('allocation_median_us') or float('nan'):.1f} us; "
                  f"wall {timing.get('wall_time_s', float('nan')):.1f} s "
                  f"(real-time factor {timing.get('real_time_factor') or float('nan'):.0f})")

@@ -34,11 +34,16 @@ from .runner import WELCH_OVERLAP, WELCH_WINDOW, SimResult
 from .spectra import (band_mask, band_max, exceedance_probability, log_binned_asd,
                       welch_asd, welch_bin_weights, welch_dof, welch_layout)
 
-__all__ = ["GATE_NAMES", "SPECTRAL_KEYS", "summarize", "spectral_gate", "gates",
+__all__ = ["GATE_NAMES", "GATE_UNITS", "SPECTRAL_KEYS", "summarize", "spectral_gate", "gates",
            "spectral_statistics"]
 
 GATE_NAMES = ("rc_asd", "residual_acceleration", "attitude_angle", "attitude_rate",
               "thrust_bounds")
+
+GATE_UNITS = {"rc_asd": "m/rtHz", "residual_acceleration": "m/s^2/rtHz",
+              "attitude_angle": "rad/rtHz", "attitude_rate": "rad/s/rtHz",
+              "thrust_bounds": "steps"}
+"""Unit of each gate's ``value`` and ``requirement`` (ASDs of eq. 18 and 27; thrust_bounds counts the saturated or infeasible allocation steps)."""
 
 SPECTRAL_KEYS = ("residual_asd_logbin_max_in_band", "residual_asd_mean_in_band", "welch_dof",
                  "welch_bins_in_band", "residual_exceedance_probability",
