@@ -8,6 +8,7 @@ named, booleans are not numbers, numbers are finite, bounds are checked. Every f
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import tomllib
 from contextlib import contextmanager
@@ -18,17 +19,42 @@ from typing import Any, Iterable, Mapping
 
 from .errors import InputError
 
-__all__ = ["load_toml", "Table", "recording_reads"]
+__all__ = ["load_toml", "Table", "recording_reads", "canonical_content", "content_sha256"]
 
 _READS: ContextVar[dict | None] = ContextVar("mgrs_design_toml_reads", default=None)
 
 
+def _toml_scalar(value: Any) -> str:
+    """A TOML date, time or date-time in the canonical content: its type and ISO text."""
+    return f"{type(value).__name__}:{value.isoformat()}"
+
+
+def canonical_content(data: Mapping[str, Any]) -> bytes:
+    """The canonical bytes of parsed TOML: what a file says, not how it is written.
+
+    ``json.dumps(data, sort_keys=True, separators=(",", ":"), ensure_ascii=False)`` in UTF-8
+    (floats as Python's shortest round-trip repr, ``NaN``/``Infinity`` as JSON's extensions,
+    dates and times as ``"<type>:<ISO text>"``). Comments, key order, whitespace, quoting
+    style, number spelling (``1e3`` or ``1000.0``) and line endings do not change it; a value,
+    a key or a type (``1`` or ``1.0``) does.
+    """
+    return json.dumps(data, sort_keys=True, separators=(",", ":"), ensure_ascii=False,
+                      default=_toml_scalar).encode("utf-8")
+
+
+def content_sha256(data: Mapping[str, Any]) -> str:
+    """sha256 (hex) of :func:`canonical_content` of parsed TOML (``provenance.input_files``)."""
+    return hashlib.sha256(canonical_content(data)).hexdigest()
+
+
 @contextmanager
 def recording_reads():
-    """Record the sha256 of the exact bytes every :func:`load_toml` parses inside the block.
+    """Record the content digest of every file :func:`load_toml` parses inside the block.
 
-    Yields a dict ``{resolved path: sha256 hex}`` filled as files are read, so a provenance
-    hash is taken from the bytes that were parsed, never from a second read of the file.
+    Yields a dict ``{resolved path: sha256 hex}`` filled as files are read: the
+    :func:`content_sha256` of the data parsed, so a provenance hash describes the values a
+    design was made from (never a second read of the file), and a comment, key order or line
+    ending changed afterwards leaves it as it was.
     """
     rec: dict[str, str] = {}
     token = _READS.set(rec)
@@ -51,10 +77,11 @@ def load_toml(path: str | Path) -> dict[str, Any]:
     path = Path(path)
     try:
         data = path.read_bytes()            # read once: parsed and (when recorded) hashed
+        parsed = tomllib.loads(data.decode("utf-8"))
         rec = _READS.get()
         if rec is not None:
-            rec[str(path.resolve())] = hashlib.sha256(data).hexdigest()
-        return tomllib.loads(data.decode("utf-8"))
+            rec[str(path.resolve())] = content_sha256(parsed)
+        return parsed
     except FileNotFoundError:
         raise InputError(path, "<file>", "an existing TOML file", "<missing>") from None
     except OSError as exc:  # a directory, no permission, ...

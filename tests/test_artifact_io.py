@@ -158,32 +158,46 @@ def test_refuses_inconsistent_documents(written, mutate, key):
 
 
 # -- provenance ----------------------------------------------------------------------------------
-def test_inputs_sha256_equals_sha256sum_manifest(tmp_path):
-    """Independent tool: `sha256sum FILES | sort -k2 | sha256sum` (GNU coreutils)."""
+def test_inputs_sha256_is_the_sha256sum_manifest_of_the_canonical_content(tmp_path):
+    """Per file: sha256 of the canonical JSON of the parsed TOML (``x = 1`` is ``{"x":1}``,
+    written out by hand); the listing: `sha256sum FILES | sort -k2 | sha256sum` (GNU
+    coreutils) run on those canonical texts."""
     (tmp_path / "weights").mkdir()
-    for name, body in (("b.toml", "x = 1\n"), ("a.toml", "y = 2\n")):
+    (tmp_path / "canon" / "weights").mkdir(parents=True)
+    for name, body, canon in (("b.toml", "x = 1  # one\n", '{"x":1}'),
+                              ("a.toml", "[t]\nz = 'q'\ny = 2.5\n", '{"t":{"y":2.5,"z":"q"}}')):
         (tmp_path / "weights" / name).write_text(body)
+        (tmp_path / "canon" / "weights" / name).write_text(canon)
     digest, per_file = inputs_sha256(["weights/b.toml", tmp_path / "weights" / "a.toml"],
                                      tmp_path)
     assert list(per_file) == ["weights/a.toml", "weights/b.toml"]
-    assert per_file["weights/b.toml"] == hashlib.sha256(b"x = 1\n").hexdigest()
+    assert per_file["weights/b.toml"] == hashlib.sha256(b'{"x":1}').hexdigest()
+    assert per_file["weights/a.toml"] == hashlib.sha256(b'{"t":{"y":2.5,"z":"q"}}').hexdigest()
     if shutil.which("sha256sum") is None:
         pytest.skip("sha256sum (coreutils) not installed: cannot cross-check the digest")
     out = subprocess.run("sha256sum weights/b.toml weights/a.toml | sort -k2 | sha256sum",
-                         shell=True, cwd=tmp_path, capture_output=True, text=True, check=True)
+                         shell=True, cwd=tmp_path / "canon", capture_output=True, text=True,
+                         check=True)
     assert out.stdout.split()[0] == digest
 
 
-def test_stale_inputs_names_changed_and_missing_files(tmp_path, mission):
+def test_stale_inputs_names_changed_values_and_missing_files_not_comments(tmp_path, mission):
     (tmp_path / "weights").mkdir()
     shutil.copy(ROOT / "weights" / "mission.toml", tmp_path / "weights" / "mission.toml")
-    (tmp_path / "weights" / "pitch.toml").write_text("# weights\n")
+    (tmp_path / "weights" / "pitch.toml").write_text("# weights\na = 1\nb = 2\n")
     doc = synthetic_doc("pitch", 0, mission=mission, root=tmp_path,
                         input_files=("weights/mission.toml", "weights/pitch.toml"))
     write_design(tmp_path / "designs" / "pitch.json", doc)
     d = read_design(tmp_path / "designs" / "pitch.json")
     assert stale_inputs(d, tmp_path) == []
-    (tmp_path / "weights" / "pitch.toml").write_text("# weights, changed\n")
+    # a comment, the key order and CRLF line endings: the same values, still current
+    (tmp_path / "weights" / "pitch.toml").write_bytes(b"# weights, reordered\r\nb = 2\r\na = 1\r\n")
+    assert stale_inputs(d, tmp_path) == []
+    (tmp_path / "weights" / "pitch.toml").write_text("# weights\na = 1\nb = 3\n")
+    assert stale_inputs(d, tmp_path) == ["weights/pitch.toml"]
+    (tmp_path / "weights" / "pitch.toml").write_text("# weights\na = 1\nb = 2.0\n")
+    assert stale_inputs(d, tmp_path) == ["weights/pitch.toml"]       # a type is a value
+    (tmp_path / "weights" / "pitch.toml").write_text("a = [\n")        # does not parse
     assert stale_inputs(d, tmp_path) == ["weights/pitch.toml"]
     (tmp_path / "weights" / "mission.toml").unlink()
     assert stale_inputs(d, tmp_path) == ["weights/mission.toml", "weights/pitch.toml"]

@@ -97,16 +97,16 @@ def read_design_files(designs_dir: str | Path, loops: Iterable[str] = LOOPS
 
 def _override_stale(design: Design, inputs: Mapping[str, Path]) -> str | None:
     """Why ``design`` is stale for an input file given in place of its recorded one (None:
-    each given file has the bytes the design was made from)."""
-    from .provenance import file_sha256
+    each given file has the content the design was made from)."""
+    from .provenance import input_content_sha256
 
     recorded = design.provenance["input_files"]
     for rel, path in sorted(inputs.items()):
         want = recorded.get(rel)
         path = Path(path)
-        if want is not None and (not path.is_file() or file_sha256(path) != want):
+        if want is not None and (not path.is_file() or input_content_sha256(path) != want):
             return (f"{design.path}: provenance.input_files: expected {path} to have the "
-                    f"recorded sha256 of {rel} the design was made from, found other bytes "
+                    f"recorded content of {rel} the design was made from, found other values "
                     f"(stale design for these inputs); run {DESIGN_COMMAND} with them, or "
                     "run with the files the designs were made from")
     return None

@@ -1,9 +1,11 @@
-"""Provenance of a design: the digest of its input files, and which of them changed since.
+"""Provenance of a design: the digest of its input files' content, and which of them changed.
 
 ``provenance.input_files`` maps each input file (POSIX path relative to the repository root) to
-the sha256 of the bytes the loaders parsed; ``provenance.inputs_sha256`` is the digest of that
-listing (:func:`~.files.listing_sha256`, the ``sha256sum`` format). A design whose recorded
-files differ from the ones on disk is stale (:func:`stale_inputs`).
+the sha256 of its *content*: the canonical JSON of the TOML the loaders parsed
+(:func:`mgrs_design.config.canonical_content`), so a comment, key order or line ending does not
+count, a value does. ``provenance.inputs_sha256`` is the digest of that listing
+(:func:`~.files.listing_sha256`, the ``sha256sum`` format). A design whose recorded content
+differs from the files' on disk is stale (:func:`stale_inputs`).
 """
 
 from __future__ import annotations
@@ -12,10 +14,11 @@ import hashlib
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
+from ..config import content_sha256
 from ..errors import ArtifactError
 from .files import listing_sha256
 
-__all__ = ["inputs_sha256", "stale_inputs", "file_sha256"]
+__all__ = ["inputs_sha256", "stale_inputs", "file_sha256", "input_content_sha256"]
 
 
 def file_sha256(path: Path) -> str:
@@ -25,6 +28,17 @@ def file_sha256(path: Path) -> str:
         for chunk in iter(lambda: fh.read(1 << 16), b""):
             h.update(chunk)
     return h.hexdigest()
+
+
+def input_content_sha256(path: Path) -> str | None:
+    """The content digest of the TOML file ``path`` (:func:`mgrs_design.config.content_sha256`),
+    or None when it is missing or does not parse (then it matches no recorded digest)."""
+    import tomllib
+
+    try:
+        return content_sha256(tomllib.loads(Path(path).read_bytes().decode("utf-8")))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
+        return None
 
 
 def _relative(path: str | Path, root: Path) -> str:
@@ -50,16 +64,17 @@ def inputs_sha256(paths: Iterable[str | Path], root: str | Path, *,
     Returns
     -------
     digest : str
-        sha256 (hex) of the manifest ``"<file sha256>  <relative path>\\n"`` sorted by path, the
-        output format of ``sha256sum``: ``cd root && sha256sum FILES | sort -k2 | sha256sum``
-        reproduces it.
+        sha256 (hex) of the manifest ``"<content sha256>  <relative path>\\n"`` sorted by path,
+        the output format of ``sha256sum`` (run on the files' canonical content, it reproduces
+        the digest).
     per_file : dict
-        ``{relative path: file sha256}``, sorted by path (``provenance.input_files``).
+        ``{relative path: content sha256}``, sorted by path (``provenance.input_files``): the
+        sha256 of :func:`mgrs_design.config.canonical_content` of the parsed file.
 
     Other Parameters
     ----------------
     parsed : mapping, optional
-        ``{resolved path: sha256}`` of the bytes the loaders actually parsed
+        ``{resolved path: content sha256}`` of the data the loaders actually parsed
         (:func:`mgrs_design.config.recording_reads`). When given, these are used and the files
         are not read again, so the digest describes exactly what the design was made from.
     """
@@ -77,7 +92,11 @@ def inputs_sha256(paths: Iterable[str | Path], root: str | Path, *,
             continue
         if not full.is_file():
             raise ArtifactError(f"{full}: expected an existing input file, found none")
-        per_file[rel] = file_sha256(full)
+        sha = input_content_sha256(full)
+        if sha is None:
+            raise ArtifactError(f"{full}: expected a readable TOML input file, found one "
+                                "that does not parse")
+        per_file[rel] = sha
     if not per_file:
         raise ArtifactError("inputs_sha256: expected at least one input file, found none")
     per_file = dict(sorted(per_file.items()))
@@ -97,14 +116,15 @@ def stale_inputs(design: Any, root: str | Path) -> list[str]:
     Returns
     -------
     list of str
-        Relative paths whose current sha256 differs from the recorded one, or that are missing,
-        in sorted order; empty when the design is up to date.
+        Relative paths whose current content digest differs from the recorded one, or that are
+        missing or do not parse, in sorted order; empty when the design is up to date (a file
+        edited only in its comments, key order or line endings is up to date).
     """
     prov = design["provenance"] if isinstance(design, Mapping) else design.provenance
     root = Path(root)
     stale = []
     for rel, sha in sorted(prov["input_files"].items()):
         full = root / rel
-        if not full.is_file() or file_sha256(full) != sha:
+        if not full.is_file() or input_content_sha256(full) != sha:
             stale.append(rel)
     return stale
