@@ -47,12 +47,45 @@ def test_changed_weight_makes_the_design_stale(root, capsys):
     assert "pitch.json" not in err and "roll_yaw.json" not in err
 
 
-def test_changed_mission_file_makes_every_design_stale(root, capsys):
+def test_changed_mission_value_makes_every_design_stale(root, capsys):
     m = root / "weights" / "mission.toml"
-    m.write_text(m.read_text() + "\n# an edit\n")
+    text = m.read_text()
+    assert "thruster_scale = [0.95, 1.05]" in text
+    m.write_text(text.replace("thruster_scale = [0.95, 1.05]", "thruster_scale = [0.94, 1.05]",
+                              1))
     assert main(["check", "--root", str(root)]) == 1
     err = capsys.readouterr().err
     assert err.count("stale: weights/mission.toml changed") == 3
+
+
+def _reformat(path):
+    """The same values written another way: a comment added, CRLF line endings."""
+    text = path.read_text()
+    path.write_bytes(("# reviewed, no value changed\n" + text + "# end\n")
+                     .replace("\n", "\r\n").encode("utf-8"))
+
+
+def test_comments_and_line_endings_leave_every_design_current(root, capsys):
+    for name in ("mission.toml", "thrusters.toml", "drag_free.toml", "pitch.toml",
+                 "roll_yaw.toml"):
+        _reformat(root / "weights" / name)
+    assert main(["check", "--root", str(root)]) == 0
+    assert "inputs current" in capsys.readouterr().out
+    rc = main(["mc", "--loop", "pitch", "--samples", "6", "--no-certificate", "--no-figures",
+               "--root", str(root)])
+    err = capsys.readouterr().err
+    assert rc in (0, 1) and "stale" not in err, err          # it ran: a verdict, not a refusal
+
+
+def test_changed_value_after_a_comment_edit_still_makes_mc_refuse(root, capsys):
+    w = root / "weights" / "pitch.toml"
+    _reformat(w)
+    w.write_text(w.read_text().replace("gain = 1.0e3", "gain = 1.1e3", 1))
+    assert main(["check", "--root", str(root)]) == 1
+    assert "pitch.json: stale: weights/pitch.toml changed" in capsys.readouterr().err
+    rc = main(["mc", "--loop", "pitch", "--samples", "6", "--no-certificate", "--no-figures",
+               "--root", str(root)])
+    assert rc == 2 and "stale" in capsys.readouterr().err
 
 
 def test_corrupt_design_file_exits_2(root, capsys):
