@@ -60,7 +60,7 @@ def test_wheel_init_design_check_outside_a_checkout(installed):
         ref = json.loads((REPO / "designs" / f"{loop}.json").read_text())["gamma"]
         assert ours == pytest.approx(ref, rel=1e-9), loop
     out = _run([mg, "simulate", "--hours", "1"], root, env)
-    assert out.strip().splitlines()[-1].startswith("PASSED"), out
+    assert out.strip().splitlines()[-1].startswith("PASS simulate: every gate met"), out
     assert (root / "build" / "simulate").is_dir()
     # design and check already take --root: from another directory
     other = work / "elsewhere"

@@ -152,6 +152,7 @@ def run(args) -> int:
     _, sets = out_sets(args, root, "mc", loops, owns=MEMBERS)   # before any work: one line
     out_all = {}
     passed = True
+    failed: list[str] = []
     for loop in loops:
         design = designs[loop]
         mc = _loop_mc(loop, mission, uncertainty, inputs[loop].weights, design, args.samples,
@@ -187,6 +188,9 @@ def run(args) -> int:
                                                and summary["certificate"]["robust_performance"]))
         summary["passed"] = bool(ok)
         passed = passed and ok
+        if not ok:
+            failed += [f if len(loops) == 1 else f"{loop}: {f}"
+                       for f in _failed_requirements(summary, metrics, mc.requirements)]
         out = sets[loop]
         files = {"samples.csv": metrics_csv(mc, metrics), "summary.json": canonical_json(summary)}
         if not args.no_figures:         # the figure belongs to the set: rendered aside first
@@ -202,10 +206,49 @@ def run(args) -> int:
         out_all[loop] = summary
         if not args.json:
             _print_text(summary, out)
-    if args.json:
-        doc = out_all[loops[0]] if len(loops) == 1 else {"loops": out_all}
-        print(json.dumps(doc, indent=2))
-    return 0 if passed else 1
+    from ._verdict import emit, verdict
+
+    n_cert = sum(s["certificate"] is not None for s in out_all.values())
+    n_bad = sum(not s["passed"] for s in out_all.values())
+    met = (f"every requirement met in {args.samples} of {args.samples} samples"
+           + (", and the certificate" if n_cert else " (no certificate asked)")
+           if passed else f"{n_bad} of {len(loops)} loops failed")
+    v = verdict(passed, failed=failed, summary=met,
+                file=sets[loops[0]] / "summary.json" if len(loops) == 1 else _common(sets))
+    doc = out_all[loops[0]] if len(loops) == 1 else {"loops": out_all}
+    return emit(f"mc {loops[0]}" if len(loops) == 1 else "mc", v, as_json=args.json, doc=doc)
+
+
+def _common(sets) -> Path:
+    """The folder holding every loop's set (``OUT``)."""
+    return Path(os.path.commonpath([str(p) for p in sets.values()]))
+
+
+def _failed_requirements(s: dict, metrics, req) -> list[str]:
+    """Each failed requirement of one loop's run, with its count of samples (verdict line)."""
+    import numpy as np
+
+    n = s["samples"]
+    out = []
+    if s["stable"] < n:
+        out.append(f"closed-loop stability in {n - s['stable']} of {n} samples")
+    counts = ((f"||N||inf < {req.hinf_max:g}", int(np.sum(~(metrics["hinf"] < req.hinf_max)))),
+              (f"disk margin alpha >= {req.disk_alpha_min:g}",
+               int(np.sum(~(metrics["disk_alpha"] >= req.disk_alpha_min)))),
+              (f"delay margin >= {req.delay_margin_min_s:.4g} s",
+               int(np.sum(~(metrics["delay_margin_s"] >= req.delay_margin_min_s)))))
+    out += [f"{name} in {k} of {n} samples" for name, k in counts if k]
+    ws = s.get("worst_case_search")
+    if ws is not None and not (ws["stable"] and ws["hinf"] is not None
+                               and ws["hinf"] < req.hinf_max):
+        out.append(f"worst-case search ||N||inf {_fmt(ws['hinf'])} (stable {ws['stable']})")
+    c = s.get("certificate")
+    if c is not None:
+        if not c["robust_stability"]:
+            out.append(f"robust stability certificate (peak mu {_fmt(c['peak_mu_rs'])})")
+        if not c["robust_performance"]:
+            out.append(f"robust performance certificate (peak mu {_fmt(c['peak_mu_rp'])})")
+    return out or ["a requirement (see the summary)"]
 
 
 def _fmt(x) -> str:

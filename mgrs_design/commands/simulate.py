@@ -18,7 +18,6 @@ diverged), 2 with one line for a corrupt, stale or mismatched artifact or a bad 
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 from pathlib import Path
@@ -171,8 +170,32 @@ def run(args) -> int:
             bar.close()
     if bar is None:
         _line(f"wrote {out_dir / args.controller}")
-    if args.json:
-        print(json.dumps({**summary, **timing}, indent=2))
-    else:
+    from ._verdict import emit
+
+    if not args.json:
         print(summary_text(summary, timing))
-    return 0 if summary["passed"] else 1
+    return emit("simulate", summary_verdict(summary, out_dir / args.controller),
+                as_json=args.json, doc={**summary, **timing})
+
+
+def summary_verdict(summary: dict, out) -> dict:
+    """The verdict of a run (:mod:`mgrs_design.commands._verdict`): each failed gate with its
+    value against the requirement, or the gates met, and the summary file to open."""
+    from ..sim.summary import GATE_UNITS
+    from ._verdict import verdict
+
+    gates = summary.get("gates", {})
+    failed = []
+    for name in summary.get("failed_gates") or (["diverged"] if not summary["passed"] else []):
+        g = gates.get(name)
+        if g is None:
+            failed.append(f"{name} ({summary.get('diverged') or 'no result'})")
+            continue
+        unit = GATE_UNITS[name]
+        ratio = "" if g.get("ratio") is None else f", {g['ratio']:.2g} x"
+        failed.append(f"{name} ({g['value']:.3g} {unit} vs {g['requirement']:.3g} {unit}"
+                      f"{ratio})")
+    ffp = summary.get("false_fail_probability")
+    met = (f"every gate met ({len(gates)} of {len(gates)}"
+           + ("" if ffp is None else f"; false-failure probability {ffp:.2g}") + ")")
+    return verdict(summary["passed"], failed=failed, summary=met, file=Path(out) / "summary.json")

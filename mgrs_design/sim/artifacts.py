@@ -228,8 +228,5 @@ def summary_text(summary: dict, timing: dict) -> str:
     lines.append(f"allocation median {timing.get('allocation_median_us') or float('nan'):.1f} us; "
                  f"wall {timing.get('wall_time_s', float('nan')):.1f} s "
                  f"(real-time factor {timing.get('real_time_factor') or float('nan'):.0f})")
-    ffp = summary.get("false_fail_probability")
-    lines.append(("PASSED" if summary["passed"] else
-                  "FAILED: " + ", ".join(summary.get("failed_gates") or ["diverged"]))
-                 + ("" if ffp is None else f" (false-failure probability {ffp:.2g})"))
     return "\n".join(lines)
+
