@@ -205,8 +205,9 @@ def test_figures_command_refuses_a_stale_design(tmp_path, monkeypatch, capsys):
     shutil.copytree(root / "designs", tmp_path / "designs")
     fresh = not any(stale_inputs(read_design(root / "designs" / f"{loop}.json"), root)
                     for loop in fg.LOOPS)
-    with open(tmp_path / "weights" / "pitch.toml", "a") as fh:
-        fh.write("\n# edited after the design was made\n")
+    w = tmp_path / "weights" / "pitch.toml"         # a value edited after the design was made
+    assert "gain = 1.0e3" in w.read_text()
+    w.write_text(w.read_text().replace("gain = 1.0e3", "gain = 1.1e3", 1))
     monkeypatch.chdir(tmp_path)
     code = main(["figures", "--out", str(tmp_path / "figs")])
     err = capsys.readouterr().err.strip()

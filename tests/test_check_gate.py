@@ -238,7 +238,9 @@ def _mc(capsys, root):
 
 def test_mc_refuses_a_stale_design(root, capsys):
     w = root / "weights" / "drag_free.toml"
-    w.write_text(w.read_text() + "\n# edited\n")
+    text = w.read_text()
+    assert "gain = 1.1915" in text
+    w.write_text(text.replace("gain = 1.1915", "gain = 1.2", 1))       # a value, not a comment
     rc, out, err = _mc(capsys, root)
     assert rc == 2 and len(err) == 1 and out == ""
     assert "drag_free.json: provenance.input_files" in err[0] and "stale design" in err[0]

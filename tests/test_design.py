@@ -239,7 +239,8 @@ def test_design_json_is_one_machine_readable_object(tmp_path, capsys):
     assert main(["design", "pitch", "--root", str(root), "--dry-run", "--json"]) == 0
     cap = capsys.readouterr()
     data = json.loads(cap.out)
-    assert set(data) == {"pitch"} and 0 < data["pitch"]["gamma"] < 1
+    assert set(data) == {"pitch", "verdict"} and 0 < data["pitch"]["gamma"] < 1
+    assert data["verdict"]["status"] == "PASS"
     assert data["pitch"]["metrics"]["s_bandwidth_hz"] > 0
     assert "design: [1/1] synthesize pitch" in cap.err       # progress stays on stderr
 

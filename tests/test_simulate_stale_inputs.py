@@ -44,7 +44,7 @@ def test_simulate_with_other_inputs_than_the_designs_were_made_from_is_stale(
     assert "Traceback" not in err
     lines = err.splitlines()
     assert rc == 2 and len(lines) == 1, lines
-    assert f"expected {other} to have the recorded sha256 of weights/{file}" in lines[0]
+    assert f"expected {other} to have the recorded content of weights/{file}" in lines[0]
     assert "stale design for these inputs" in lines[0]
     assert not (tmp_path / "sim").exists()
 
@@ -63,3 +63,15 @@ def test_a_byte_identical_copy_of_the_inputs_is_current(root, tmp_path):
     with pytest.raises(ArtifactError, match="stale design for these inputs"):
         load_design_set(root / "designs", mission, root,
                         inputs={"weights/mission.toml": edited})
+
+
+def test_a_copy_with_other_comments_and_line_endings_is_current(root, tmp_path):
+    """The designs were made from values: a copy of the mission that differs only in its
+    comments and line endings is the same input."""
+    text = (root / "weights" / "mission.toml").read_text()
+    copy = tmp_path / "mission_reformatted.toml"
+    copy.write_bytes(("# a copy for the review\n" + text).replace("\n", "\r\n").encode())
+    mission = load_mission(copy)
+    designs = load_design_set(root / "designs", mission, root,
+                              inputs={"weights/mission.toml": copy})
+    assert sorted(designs) == ["drag_free", "pitch", "roll_yaw"]

@@ -80,7 +80,7 @@ def test_bad_python_weight_is_the_loaders_one_line_error(proj):
         proj.with_weight("pitch", "w_u", mg.weight(1e3, [0.01, 0.01, 0.1], [1.0, 1.0]))
     with pytest.raises(InputError, match="old_hz: expected one of the corners"):
         proj.weight("pitch", "w_u").with_corner(0.5, 0.2)
-    with pytest.raises(InputError, match="weight: expected one of"):
+    with pytest.raises(InputError, match="name: expected one of"):
         proj.weight("pitch", "w_pdot")
 
 
@@ -139,7 +139,8 @@ def test_write_saves_the_edited_weights_and_the_design_passes_check(tmp_path, ca
     from mgrs_design.artifact.io import stale_inputs
     assert stale_inputs(json.loads(jpath.read_text()), root) == []
     # and refuses it once the weight file changes again (the gate this write must satisfy)
-    (root / "weights" / "pitch.toml").write_text(new_text + "\n")
+    (root / "weights" / "pitch.toml").write_text(new_text.replace("zeros_hz = [0.012, 0.012]",
+                                                                  "zeros_hz = [0.013, 0.013]"))
     assert stale_inputs(json.loads(jpath.read_text()), root) \
         == ["weights/pitch.toml"]
 

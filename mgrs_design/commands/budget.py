@@ -83,11 +83,18 @@ def run(args) -> int:
             for p in write_budget_figures(report, tmp):
                 files[p.name] = p.read_bytes()
     commit_set(out, files, owns=MEMBERS)
-    if args.json:
-        print(json.dumps(report, indent=2))
-    else:
+    from ._verdict import emit, verdict
+
+    if not args.json:
         print(budget_text(report, out))
-    return 0 if report["agreed"] else 1
+    limit = report["agreement_limit_db"]
+    failed = [f"{src} {key} {v['max_db']:.2f} dB > {limit:g} dB"
+              for src in report["sources"] for key, v in report["agreement"][src].items()
+              if v["max_db"] is not None and v["max_db"] > limit]
+    v = verdict(report["agreed"], failed=failed, file=out / "budget.json",
+                summary=f"projected and simulated ASDs agree within {limit:g} dB for every "
+                        f"one of {len(report['sources'])} sources")
+    return emit("budget", v, as_json=args.json, doc=report)
 
 
 def budget_text(report: dict, out) -> str:

@@ -182,14 +182,26 @@ def _run(args) -> int:
         print(f"ok {line}", file=sys.stderr if as_json else sys.stdout)
 
     def finish(status):
-        if as_json:
-            report["status"] = status
-            report["passed"] = status == 0
-            print(json.dumps(report, indent=2))
+        from ._verdict import emit, verdict
+
+        report["status"] = status
+        report["passed"] = status == 0
+        failed = [f"{loop}: {e['verdict']}" + (f" ({len(e['failures'])} failure"
+                                               f"{'s' if len(e['failures']) != 1 else ''})"
+                                               if e["failures"] else "")
+                  for loop, e in report["loops"].items() if e["verdict"] != "pass"]
+        failed += report["failures"]
+        n_ok = sum(e["verdict"] == "pass" for e in report["loops"].values())
+        v = verdict(status == 0, failed=failed, file=ddir,
+                    summary=f"{n_ok} of {len(LOOPS)} designs pass every check"
+                    + (", and the rebuild" if report.get("rebuild") == "pass" else ""))
+        if not as_json:
+            del report["status"], report["passed"]
+        emit("check", v, as_json=as_json, doc=report)
         return status
 
     if not any((ddir / f"{loop}.json").exists() for loop in LOOPS):
-        fail(f"no designs in {ddir}; run mgrs-design design all")
+        fail(f"{ddir}: no designs yet: run mgrs-design design all")
         return finish(1)
     status = 0
     manifest = None

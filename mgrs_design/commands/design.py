@@ -146,15 +146,29 @@ def run(args) -> int:
             print(f"mgrs-design design: error: {exc}; nothing was written", file=sys.stderr)
             return 2
         except (CertificationError, ConvergenceError) as exc:
+            from ._verdict import emit, verdict
+
             print(f"mgrs-design design: failed: {exc}; nothing was written", file=sys.stderr)
-            return 1
+            return emit("design", verdict(False, failed=[f"synthesis ({type(exc).__name__})"],
+                                          file=root / "designs"),
+                        as_json=bool(getattr(args, "json", False)), doc={})
         prog.stage("check's gate", advance=False)
         fails = _gate(made, root)
-    if getattr(args, "json", False):
-        print(summary_json(made))
-    else:
+    import json
+
+    from ._verdict import emit, verdict
+
+    as_json = bool(getattr(args, "json", False))
+    if not as_json:
         for _, doc, _ in made:
             print(format_summary(doc))
+    ddir = root / "designs"
+    gammas = ", ".join(f"{doc['loop']} gamma {doc['gamma']:.4g}" for _, doc, _ in made)
+
+    def finish(what: str) -> int:
+        v = verdict(not fails, failed=[f"check's gate: {line}" for line in fails],
+                    summary=f"{gammas}; every design passes check's gate{what}", file=ddir)
+        return emit("design", v, as_json=as_json, doc=json.loads(summary_json(made)))
     if fails:
         for line in fails:
             print(f"mgrs-design design: FAIL: {line}", file=sys.stderr)
@@ -162,11 +176,11 @@ def run(args) -> int:
             if not args.dry_run:
                 print("mgrs-design design: failed check's gate; nothing was written (the "
                       "previous designs are kept; --force writes them anyway)", file=sys.stderr)
-            return 1
+            return finish("")
     if args.dry_run:
-        return 1 if fails else 0
+        return finish(" (dry run: nothing written)")
     writes = write_design_set([doc for _, doc, _ in made], root)
     for w in writes:        # on stderr with --json: stdout is the one JSON object
         print(f"  {'wrote' if w.written else 'kept'} {w.json_path} and {w.header_path}: "
-              f"{w.reason}", file=sys.stderr if getattr(args, "json", False) else sys.stdout)
-    return 1 if fails else 0
+              f"{w.reason}", file=sys.stderr if as_json else sys.stdout)
+    return finish("")
