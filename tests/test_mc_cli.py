@@ -58,7 +58,9 @@ def test_mc_jobs_1_and_2_give_byte_identical_files(tmp_path, capsys):
 def test_mc_json_for_one_loop_has_the_certificate(tmp_path, capsys):
     rc, out = _run(tmp_path, "js", "--json", "--no-figures", "--loop", "pitch")
     printed = json.loads(capsys.readouterr().out)
+    verdict = printed.pop("verdict")                 # the printed object adds the verdict
     assert printed == json.loads((out / "summary.json").read_text())
+    assert verdict["passed"] == printed["passed"] == (rc == 0)
     c = printed["certificate"]
     assert set(c) >= {"method", "robust_stability", "robust_performance", "max_box_scale",
                       "robust_gain"}
@@ -74,7 +76,10 @@ def test_mc_loop_all_json_nests_the_loops(tmp_path, capsys):
     rc, out = _run(tmp_path, "all", "--json", "--no-figures", "--no-certificate", "--loop",
                    "all", "--samples", "2")
     doc = json.loads(capsys.readouterr().out)
-    assert set(doc) == {"loops"} and set(doc["loops"]) == {"drag_free", "pitch", "roll_yaw"}
+    assert set(doc) == {"loops", "verdict"}
+    assert set(doc["loops"]) == {"drag_free", "pitch", "roll_yaw"}
+    assert doc["verdict"]["passed"] == all(s["passed"] for s in doc["loops"].values()) \
+        == (rc == 0)
     for loop, s in doc["loops"].items():
         assert s["loop"] == loop and s["samples"] == 2
         assert s == json.loads((out / loop / "summary.json").read_text())
