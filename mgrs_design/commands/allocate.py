@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import os
 import sys
 
@@ -180,10 +179,11 @@ def _print(args, out, extra) -> int:
     A = np.asarray(out["configuration_matrix"])
     norms = out["row_l1_norms"]
     median_us = out["allocation_median_us"]
+    v = _verdict(out, report, geometry)
     if args.json:
-        json.dump(out, sys.stdout, indent=2)
-        sys.stdout.write("\n")
-        return 0
+        from ._verdict import emit
+
+        return emit("allocate", v, as_json=True, doc=out)
     labels = geometry.labels
     rows = ["Fx [N/N]", "Fy [N/N]", "Fz [N/N]", "Mx [m]", "My [m]", "Mz [m]"]
     print(f"geometry: {geometry.source}")
@@ -216,4 +216,21 @@ def _print(args, out, extra) -> int:
         print(f"optimized plume directions (IPOPT {out['optimized_ipopt_status']}): smallest "
               f"t_max {out['optimized_t_max_N'] * 1e6:.3f} uN "
               f"({100 * out['optimized_improvement']:.1f} % lower)")
-    return 0
+    from ._verdict import emit
+
+    return emit("allocate", v)
+
+
+def _verdict(out, report, geometry):
+    """PASS when every vertex of the wrench box is feasible at the rated t_max (the failure
+    cases asked for are reported beside it, not judged: a failure may be beyond the design)."""
+    from ._verdict import verdict
+
+    n_ok, n = report.vertices_feasible, report.vertices_total
+    cases = ([out["failure"]] if "failure" in out else []) + list(out.get("failures", ()))
+    spare = sum(bool(c["feasible"]) for c in cases)
+    extra = f"; {spare} of {len(cases)} failure cases feasible" if cases else ""
+    return verdict(n_ok == n, failed=[f"wrench-box vertices feasible at the rated t_max: {n_ok} "
+                                      f"of {n}"] if n_ok != n else (),
+                   summary=f"every one of {n} wrench-box vertices feasible at the rated t_max"
+                           f"{extra}", file=geometry.source)

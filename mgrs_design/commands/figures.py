@@ -359,4 +359,7 @@ def run(args) -> int:
     commit_set(out, files, owns=MEMBERS)
     for name in files:
         print(f"wrote {out / name}", file=sys.stdout)
-    return 0
+    from ._verdict import emit, verdict
+
+    return emit("figures", verdict(True, summary=f"{len(files)} figures drawn from the "
+                                   f"{len(read)} verified designs", file=out))
