@@ -98,7 +98,7 @@ def load_inputs(loop: str, root: str | Path = ".") -> DesignInputs:
 
     root = Path(root)
     loop = loop_name(loop, choices=LOOPS)
-    with recording_reads() as parsed:      # provenance = sha256 of the bytes parsed here
+    with recording_reads() as parsed:      # provenance = content digest of what is parsed here
         mission = load_mission(root / MISSION_FILE)
         row_norms = np.asarray(row_l1_norms(configuration_matrix(load_geometry(
             root / THRUSTER_FILE))), dtype=float)
