@@ -8,6 +8,7 @@ named, booleans are not numbers, numbers are finite, bounds are checked. Every f
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import tomllib
 from contextlib import contextmanager
@@ -18,17 +19,42 @@ from typing import Any, Iterable, Mapping
 
 from .errors import InputError
 
-__all__ = ["load_toml", "Table", "recording_reads"]
+__all__ = ["load_toml", "Table", "recording_reads", "canonical_content", "content_sha256"]
 
 _READS: ContextVar[dict | None] = ContextVar("mgrs_design_toml_reads", default=None)
 
 
+def _toml_scalar(value: Any) -> str:
+    """A TOML date, time or date-time in the canonical content: its type and ISO text."""
+    return f"{type(value).__name__}:{value.isoformat()}"
+
+
+def canonical_content(data: Mapping[str, Any]) -> bytes:
+    """The canonical bytes of parsed TOML: what a file says, not how it is written.
+
+    ``json.dumps(data, sort_keys=True, separators=(",", ":"), ensure_ascii=False)`` in UTF-8
+    (floats as Python's shortest round-trip repr, ``NaN``/``Infinity`` as JSON's extensions,
+    dates and times as ``"<type>:<ISO text>"``). Comments, key order, whitespace, quoting
+    style, number spelling (``1e3`` or ``1000.0``) and line endings do not change it; a value,
+    a key or a type (``1`` or ``1.0``) does.
+    """
+    return json.dumps(data, sort_keys=True, separators=(",", ":"), ensure_ascii=False,
+                      default=_toml_scalar).encode("utf-8")
+
+
+def content_sha256(data: Mapping[str, Any]) -> str:
+    """sha256 (hex) of :func:`canonical_content` of parsed TOML (``provenance.input_files``)."""
+    return hashlib.sha256(canonical_content(data)).hexdigest()
+
+
 @contextmanager
 def recording_reads():
-    """Record the sha256 of the exact bytes every :func:`load_toml` parses inside the block.
+    """Record the content digest of every file :func:`load_toml` parses inside the block.
 
-    Yields a dict ``{resolved path: sha256 hex}`` filled as files are read, so a provenance
-    hash is taken from the bytes that were parsed, never from a second read of the file.
+    Yields a dict ``{resolved path: sha256 hex}`` filled as files are read: the
+    :func:`content_sha256` of the data parsed, so a provenance hash describes the values a
+    design was made from (never a second read of the file), and a comment, key order or line
+    ending changed afterwards leaves it as it was.
     """
     rec: dict[str, str] = {}
     token = _READS.set(rec)
@@ -51,10 +77,11 @@ def load_toml(path: str | Path) -> dict[str, Any]:
     path = Path(path)
     try:
         data = path.read_bytes()            # read once: parsed and (when recorded) hashed
+        parsed = tomllib.loads(data.decode("utf-8"))
         rec = _READS.get()
         if rec is not None:
-            rec[str(path.resolve())] = hashlib.sha256(data).hexdigest()
-        return tomllib.loads(data.decode("utf-8"))
+            rec[str(path.resolve())] = content_sha256(parsed)
+        return parsed
     except FileNotFoundError:
         raise InputError(path, "<file>", "an existing TOML file", "<missing>") from None
     except OSError as exc:  # a directory, no permission, ...
@@ -123,11 +150,16 @@ class Table:
         if key not in self.data:
             if default is not _MISSING:
                 return default
-            raise InputError(self.source, self.where(key), "this key to be present", "<missing>")
+            raise self.fail(key, "this key to be present", "<missing>")
         return self.data[key]
 
     def fail(self, key: str, expected: str, found: Any) -> InputError:
-        """Build the error for ``key`` (raise it yourself)."""
+        """Build the error for ``key`` (raise it yourself); for a missing ``key`` next to an
+        unknown key spelled like it, the error names that key (``did you mean gain?``)."""
+        typo = self._typo_of(key) if key not in self.data else None
+        if typo is not None:
+            return InputError(self.source, self.where(typo), f"a known key (did you mean "
+                              f"{key}?)", f"<unknown key {typo!r}>")
         return InputError(self.source, self.where(key), expected, found)
 
     # -- typed readers ---------------------------------------------------------------------
@@ -188,11 +220,23 @@ class Table:
         """The value as parsed, marked as read (for callers that validate it themselves)."""
         return self._get(key, default)
 
+    def _typo_of(self, key: str) -> str | None:
+        """The unread key of this table closest to ``key`` (``difflib``), if one is close."""
+        import difflib
+
+        others = [k for k in self.data if isinstance(k, str) and k not in self._read]
+        near = difflib.get_close_matches(key, others, n=1, cutoff=0.7)
+        return near[0] if near else None
+
     def done(self) -> None:
-        """Refuse any key that was not read."""
+        """Refuse any key that was not read, naming the nearest key read (``difflib``)."""
+        import difflib
+
         unknown = sorted(set(self.data) - self._read)
         if unknown:
-            raise InputError(self.source, self.where(unknown[0]), "a known key (check spelling)",
+            near = difflib.get_close_matches(str(unknown[0]), sorted(self._read), n=1)
+            hint = f"did you mean {near[0]}?" if near else "check spelling"
+            raise InputError(self.source, self.where(unknown[0]), f"a known key ({hint})",
                              f"<unknown key {unknown[0]!r}>")
 
     def _check_number(self, key, value, *, min, max, positive, nonnegative, item=False,

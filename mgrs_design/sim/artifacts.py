@@ -23,7 +23,7 @@ from ..artifact.outputset import commit_set, reading, scratch
 from ..artifact.steppers import CStepper
 from ..errors import ArtifactError, InputError
 from .runner import LoopController, SimOptions, simulate, true_configuration
-from .summary import GATE_NAMES, summarize
+from .summary import GATE_NAMES, GATE_UNITS, summarize
 from .truth_config import load_truth
 
 __all__ = ["LOOP_SIZES", "CStepper", "load_controllers", "run_from_artifacts", "summary_text"]
@@ -179,7 +179,7 @@ def run_from_artifacts(mission, *, designs_dir: str | Path = "designs", kind: st
         with scratch(out) as tmp:           # a full disk here: one line, the old set kept
             for p in write_figures(result, mission, tmp):
                 files[p.name] = p.read_bytes()
-    commit_set(out, files)       # summary, timing and figures of one run, switched atomically       # summary, timing and figures of one run, switched atomically
+    commit_set(out, files)       # summary, timing and figures of one run, switched atomically
     return summary, timing, result
 
 
@@ -221,14 +221,12 @@ def summary_text(summary: dict, timing: dict) -> str:
             continue
         where = "" if g.get("frequency_hz") is None else (
             f" at {g['frequency_hz']:.3g} Hz, axis {axes[g['axis']]}")
-        ratio = "" if "ratio" not in g else f" ({g['ratio']:.2f} x the requirement)"
-        lines.append(f"gate {name}: {'pass' if g['passed'] else 'FAIL'}, {g['value']:.3g} vs "
-                     f"{g['requirement']:.3g}{ratio}{where}")
+        ratio = "" if g.get("ratio") is None else f" ({g['ratio']:.2g} x the requirement)"
+        unit = GATE_UNITS[name]
+        lines.append(f"gate {name}: {'pass' if g['passed'] else 'FAIL'}, {g['value']:.3g} "
+                     f"{unit} vs {g['requirement']:.3g} {unit}{ratio}{where}")
     lines.append(f"allocation median {timing.get('allocation_median_us') or float('nan'):.1f} us; "
                  f"wall {timing.get('wall_time_s', float('nan')):.1f} s "
                  f"(real-time factor {timing.get('real_time_factor') or float('nan'):.0f})")
-    ffp = summary.get("false_fail_probability")
-    lines.append(("PASSED" if summary["passed"] else
-                  "FAILED: " + ", ".join(summary.get("failed_gates") or ["diverged"]))
-                 + ("" if ffp is None else f" (false-failure probability {ffp:.2g})"))
     return "\n".join(lines)
+
