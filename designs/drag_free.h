@@ -27,7 +27,7 @@ typedef MGRS_REAL mgrs_real;
 #define MGRS_DRAG_FREE_NU 3
 #define MGRS_DRAG_FREE_DT 0.1
 #define MGRS_DRAG_FREE_DELAY_SAMPLES 1
-#define MGRS_DRAG_FREE_INPUTS_SHA256 "c5f04a1aaa394bff68c000359b6108fac93d3c54392a6624efee2e0a2e93d1df"
+#define MGRS_DRAG_FREE_INPUTS_SHA256 "335329cc0f97038c2dfd3f8afc3afeaa1a0c1c731c8abcbae8ea1629adc5066d"
 #define MGRS_DRAG_FREE_COEFFS_SHA256 "afae04a44399e47db71974df237205b77a491aba6d8898897d684d8270b3adf5"
 
 typedef struct { mgrs_real x[MGRS_DRAG_FREE_NX]; } mgrs_drag_free_state;

@@ -27,7 +27,7 @@ typedef MGRS_REAL mgrs_real;
 #define MGRS_PITCH_NU 1
 #define MGRS_PITCH_DT 0.2
 #define MGRS_PITCH_DELAY_SAMPLES 1
-#define MGRS_PITCH_INPUTS_SHA256 "b2bff918d22847789adc027fe066afbbd03e74e93fcba7065401fd5ff0cacc08"
+#define MGRS_PITCH_INPUTS_SHA256 "a4de76f0f34759acc5bdea5f33832f42e0f2a0adf1f9891f27fc05a4d1df30ad"
 #define MGRS_PITCH_COEFFS_SHA256 "9b511cea4eaf5418aa4e25f18866646ebc40538ecd456e4a9af71ac247af7f3e"
 
 typedef struct { mgrs_real x[MGRS_PITCH_NX]; } mgrs_pitch_state;

@@ -27,7 +27,7 @@ typedef MGRS_REAL mgrs_real;
 #define MGRS_ROLL_YAW_NU 2
 #define MGRS_ROLL_YAW_DT 0.2
 #define MGRS_ROLL_YAW_DELAY_SAMPLES 1
-#define MGRS_ROLL_YAW_INPUTS_SHA256 "70cf06405a0ca2fe17327589a30c3bc7feb277d3779bb42f2ae05ef606090a3f"
+#define MGRS_ROLL_YAW_INPUTS_SHA256 "79a9e20ed4b8a08824be74039412d019c27bb00860e65ffc251f3b34a40b6a28"
 #define MGRS_ROLL_YAW_COEFFS_SHA256 "c77abeed65d6fdc8f8c6ce6e0005585dcaa68d4a3251b0f93cd6bde9552aaf26"
 
 typedef struct { mgrs_real x[MGRS_ROLL_YAW_NX]; } mgrs_roll_yaw_state;
