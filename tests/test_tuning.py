@@ -38,9 +38,12 @@ def _same_weight(a, b):
 
 
 def test_unedited_redesign_reproduces_the_committed_pitch_gamma(base):
-    """Same inputs, same function as ``mgrs-design design``: the committed artifact's gamma."""
+    """Same inputs, same function as ``mgrs-design design``: the committed artifact's gamma, to
+    the equivalence rule for a norm of N (``mgrs_design.equivalence``: the loops' distance, at
+    most 8.4e-7 relative between this machine's kernel sets on pitch, plus two certified
+    brackets of 1e-7; on the machine that wrote the set the two are equal)."""
     doc = json.loads((REPO / "designs" / "pitch.json").read_text())
-    assert base.gamma == pytest.approx(doc["gamma"], rel=1e-12)
+    assert base.gamma == pytest.approx(doc["gamma"], rel=1e-6)
     assert not base.project.edited("pitch")
 
 
