@@ -76,3 +76,26 @@ def edit_pitch_weight(root: Path) -> None:
     text = w.read_text()
     assert "gain = 1.0e3" in text
     w.write_text(text.replace("gain = 1.0e3", "gain = 1.01e3", 1))
+
+
+def one_error_line(capsys, *argv, status: int = 2) -> str:
+    """Run the CLI in process; its stderr must be one line (no traceback, no warning) and its
+    exit status ``status``. Returns that line."""
+    from mgrs_design.cli import main
+
+    rc = main([str(a) for a in argv])
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "Warning" not in err, err
+    lines = err.splitlines()
+    assert rc == status, lines
+    assert len(lines) == 1, lines
+    return lines[0]
+
+
+def edit_once(path: Path, pattern: str, replacement: str) -> None:
+    """Replace the one line of ``path`` matching ``pattern`` (multiline regex)."""
+    import re
+
+    text, count = re.subn(pattern, replacement, path.read_text(), count=1, flags=re.MULTILINE)
+    assert count == 1, pattern
+    path.write_text(text)

@@ -16,6 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from helpers import edit_once, one_error_line
+
 from mgrs_design.cli import main
 from mgrs_design.margins.loop import _roots
 from mgrs_design.mission import load_mission
@@ -31,19 +33,10 @@ def root(tmp_path):
 
 
 def _one_line(capsys, *argv, status=2):
-    rc = main([str(a) for a in argv])
-    err = capsys.readouterr().err
-    assert "Traceback" not in err and "Warning" not in err, err
-    lines = err.splitlines()
-    assert rc == status, lines
-    assert len(lines) == 1, lines
-    return lines[0]
+    return one_error_line(capsys, *argv, status=status)
 
 
-def _edit(path: Path, pattern: str, replacement: str) -> None:
-    text, count = re.subn(pattern, replacement, path.read_text(), count=1, flags=re.MULTILINE)
-    assert count == 1, pattern
-    path.write_text(text)
+_edit = edit_once
 
 
 def test_the_committed_mission_is_inside_every_range():
