@@ -39,6 +39,8 @@ from mgrs_design.hinf import hinfnorm, synthesize
 from mgrs_design.interconnect import partitioned_plant
 from mgrs_design.linsys import balance_states, is_stable, lft
 
+from helpers import dense_sigma_max
+
 SEED = 2212
 RTOL = 1e-4
 #: hinfnorm(align=True) in the transformed states against the reference states (measured: up
@@ -187,8 +189,16 @@ def test_hinfsyn_same_gamma_and_certified_controller_in_any_realization(loop, k)
     Acl, Bcl, Ccl, Dcl = lft((Ab, Bb, Cb, Db), (Ak, Bk, Ck, Dk), n_control=ncon,
                              n_measurement=nmeas)
     assert is_stable(Acl)
-    norm, _ = hinfnorm(ct.ss(Acl, Bcl, Ccl, Dcl))
-    assert norm <= res["gamma_design"] * (1 + RTOL), (norm, res["gamma_design"])
+    norm, w_peak = hinfnorm(ct.ss(Acl, Bcl, Ccl, Dcl))
+    # this closed loop (cond(A) up to 5e14) fixes its norm only as well as its frequency
+    # response is computed: the spread between the engine's attained value and a dense
+    # re-evaluation at the same frequency (measured 1.4e-4 on drag_free-14 under OpenBLAS's
+    # Sandybridge kernels, 1e-7 under the default ones) is allowed on top of rtol
+    redo = dense_sigma_max(ct.ss(Acl, Bcl, Ccl, Dcl), np.array([w_peak]))[0] \
+        if np.isfinite(w_peak) else norm
+    spread = abs(norm - redo) / norm
+    assert norm <= res["gamma_design"] * (1 + RTOL + spread), (norm, res["gamma_design"],
+                                                                spread)
     # the norm engine on the closed loop in the user's (transformed) states, aligned, against
     # the same rounded closed-loop data mapped back in extended precision
     nk = res["Ak"].shape[0]
