@@ -19,7 +19,8 @@ from ..errors import ArtifactError
 from .setlock import STAGE_RE, TEMP_RE
 from .setread import MANIFEST_NAME, load_manifest
 
-__all__ = ["PROTECTED", "OWN_DIRS", "protected_folder", "foreign_entries", "require_own"]
+__all__ = ["PROTECTED", "OWN_DIRS", "protected_folder", "refuse_protected", "foreign_entries",
+           "require_own"]
 
 PROTECTED = ("weights", "designs")
 """Folders whose holder is never an output folder (a project folder, or one like it)."""
@@ -78,16 +79,23 @@ def foreign_entries(target: str | Path, owns: Iterable[str] | None = None,
     return out
 
 
+def refuse_protected(target: Path, what: str) -> None:
+    """One-line :class:`ArtifactError` when ``target`` is a :func:`protected_folder` (a project
+    folder, or one holding or being ``weights/`` or ``designs/``); ``what`` names the files
+    the command wanted to write there."""
+    why = protected_folder(target)
+    if why:
+        raise ArtifactError(f"{target}: --out: expected a folder for {what}, found {why}; "
+                            "name a new or empty folder")
+
+
 def require_own(target: str | Path, owns: Iterable[str] | None = None,
                 own_dirs: Iterable[str] = OWN_DIRS) -> None:
     """One-line :class:`ArtifactError` unless ``target`` may be (re)written as an output set:
     absent, empty, or holding only its own entries (:func:`foreign_entries`), and not a
     :func:`protected_folder`. Nothing is written or removed."""
     target = Path(target)
-    why = protected_folder(target)
-    if why:
-        raise ArtifactError(f"{target}: --out: expected a folder for this command's files, "
-                            f"found {why}; name a new or empty folder")
+    refuse_protected(target, "this command's files")
     if target.exists() and not target.is_dir():
         raise ArtifactError(f"{target}: <file>: expected a directory for the output set, "
                             "found a file")

@@ -211,15 +211,13 @@ def out_sets(args, root, command: str, subfolders=("",), *, owns=None, own_dirs=
     """
     from pathlib import Path
 
-    from ..artifact.outputset import OWN_DIRS, protected_folder, require_own
+    from ..artifact.ownership import refuse_protected
+    from ..artifact.outputset import OWN_DIRS, require_own
     from ..errors import ArtifactError
 
     base = Path(args.out) if getattr(args, "out", None) is not None else (
         Path(root) / "build" / command)
-    why = protected_folder(base)
-    if why:
-        raise ArtifactError(f"{base}: --out: expected a folder for the files of {command}, "
-                            f"found {why}; name a new or empty folder")
+    refuse_protected(base, f"the files of {command}")
     if base.exists() and not base.is_dir():
         raise ArtifactError(f"{base}: --out: expected a directory (or a path under one), "
                             "found a file")
