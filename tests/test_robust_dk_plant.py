@@ -48,9 +48,11 @@ def test_a_pinned_parameter_has_no_channels():
     unc = load_uncertainty(ROOT / "weights" / "mission.toml")
     space = parameter_space(loop, inp.mission, unc)
     pinned = parameter_space(loop, inp.mission, dataclasses.replace(
-        unc, attitude=dataclasses.replace(unc.attitude, thruster_noise_scale=(1.0, 1.0))))
-    p = list(space.names).index("thruster_noise_scale")
+        unc, attitude=dataclasses.replace(unc.attitude, thruster_scale=(1.0, 1.0))))
+    p = list(space.names).index("thruster_scale_x")
     full = uncertain_generalized_plant(loop, inp.mission, inp.weights, space)
     P = uncertain_generalized_plant(loop, inp.mission, inp.weights, pinned)
     assert p in full.index and p not in P.index
+    # the noise scales sit at the specified levels, outside the box: never a Delta channel
+    assert list(space.names).index("thruster_noise_scale") not in full.index
     assert P.n_delta == int(np.sum(full.index != p)) and len(P.blocks) == P.n_delta + 1

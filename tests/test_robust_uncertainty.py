@@ -174,3 +174,18 @@ def test_gravity_gradient_option_changes_only_the_position_rows(inputs):
     with pytest.raises(ValueError, match="drag-free loop only"):
         generalized_plant("pitch", inputs["pitch"].mission, inputs["pitch"].weights,
                           gravity_gradient=True)
+
+
+@pytest.mark.parametrize("loop", LOOPS)
+def test_noise_scales_sit_at_the_specification_and_their_ranges_are_kept_apart(loop, unc,
+                                                                             inputs):
+    """Robust performance is judged at the specified noise levels: each noise-scale parameter
+    has a zero-width range at 1, and the mission file's range is kept for the noise margins."""
+    space = parameter_space(loop, inputs[loop].mission, unc)
+    noise = [n for n in space.names if n.endswith("noise_scale")]
+    assert noise and set(space.noise_ranges) == set(noise)
+    for n in noise:
+        i = space.names.index(n)
+        assert space.lower[i] == space.upper[i] == space.nominal[i] == 1.0
+    table = unc.drag_free if loop == "drag_free" else unc.attitude
+    assert space.noise_ranges["thruster_noise_scale"] == tuple(table.thruster_noise_scale)

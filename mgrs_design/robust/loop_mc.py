@@ -314,6 +314,7 @@ def summarize_loop(mc: LoopMc, metrics: np.ndarray, *, seed: int) -> dict:
                                   if S else None),
         "ranges": {n: [float(a), float(b)] for n, a, b in zip(space.names, space.lower,
                                                               space.upper)},
+        "noise_ranges": {n: [float(a), float(b)] for n, (a, b) in space.noise_ranges.items()},
     }
 
 

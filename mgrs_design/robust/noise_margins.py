@@ -223,7 +223,8 @@ def loop_noise_margins(closed, loop: str, exogenous, performance, points: dict, 
 def ranges_met(factors: dict, ranges: dict) -> dict:
     """Each source's smallest factor against the upper end of its ``*_noise_scale`` range.
 
-    ``ranges`` maps parameter names to ``[low, high]`` (a loop's ``summary["ranges"]``). A
+    ``ranges`` maps parameter names to ``[low, high]`` (the mission file's noise ranges,
+    :attr:`~mgrs_design.robust.uncertainty.ParameterSpace.noise_ranges`). A
     source without a range has ``met = None``. ``all`` is true when every ranged source is met.
     """
     out: dict = {}
@@ -279,5 +280,5 @@ def box_noise_margins(mc, summary: dict) -> dict:
     detail["in_band"] = {"band_hz": [float(x) for x in mc.band_hz], "factors": js(band.factors),
                          "limiting": band.limiting}
     return {"noise_margins": js(nm.factors),
-            "noise_ranges_met": ranges_met(nm.factors, summary["ranges"]),
+            "noise_ranges_met": ranges_met(nm.factors, space.noise_ranges),
             "noise_margins_detail": detail}

@@ -105,6 +105,12 @@ class RobustnessRun:
         failed = tuple(f"{name}: {f}" if many else f for name, r in self.loops.items()
                        for f in r.failed)
         cert = _certificate_phrase(self.loops)
+        # on a FAIL line the note states only what the failed list does not already say
+        said = {name for name, r in self.loops.items()
+                if any("robust performance not certified" in f for f in r.failed)}
+        note = (cert if self.passed else
+                _certificate_phrase({n: r for n, r in self.loops.items() if n not in said},
+                                    many=many, empty=""))
         if self.passed:
             what = ("every sample stable and ||N||inf < 1, as Sec. 6.2 states,"
                     if self.model == "paper" else "every requirement met")
@@ -112,12 +118,14 @@ class RobustnessRun:
         else:
             n_bad = sum(not r.passed for r in self.loops.values())
             summary = f"{n_bad} of {len(self.loops)} loops failed; {cert}"
-        return RunVerdict(self.passed, failed, summary, cert)
+        return RunVerdict(self.passed, failed, summary, note)
 
 
-def _certificate_phrase(loops: dict) -> str:
-    """What the certificates say: robust performance certified or not, per loop."""
-    many = len(loops) > 1
+def _certificate_phrase(loops: dict, *, many: bool | None = None,
+                        empty: str = "no certificate asked") -> str:
+    """What the certificates say: robust performance certified or not, per loop (each named
+    when ``many``, default: when there are several)."""
+    many = len(loops) > 1 if many is None else many
     parts = []
     for name, r in loops.items():
         c = r.summary.get("certificate")
@@ -127,7 +135,7 @@ def _certificate_phrase(loops: dict) -> str:
         state = "certified" if c["robust_performance"] else "not certified"
         parts.append(f"{name + ' ' if many else ''}{state} (peak mu_RP {_fmt(mu)})")
     if not parts:
-        return "no certificate asked"
+        return empty
     return "robust performance " + ", ".join(parts)
 
 

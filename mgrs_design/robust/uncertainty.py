@@ -13,7 +13,7 @@ design value). Everything here is data; the plants live in :mod:`.perturbed`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -174,6 +174,12 @@ class ParameterSpace:
         The box.
     nominal : ndarray
         The design values (where the design plant is); not necessarily the centre.
+    noise_ranges : dict
+        ``{noise-scale parameter: (low, high)}``: the mission file's noise ranges. They are not
+        part of the box (robust performance is judged at the specified noise levels, where the
+        weights are the specifications' bounds, so each noise-scale parameter sits at 1 with a
+        zero-width range); the noise margins are compared with them
+        (:func:`mgrs_design.robust.noise_margins.ranges_met`).
     """
 
     loop: str
@@ -181,6 +187,7 @@ class ParameterSpace:
     lower: np.ndarray
     upper: np.ndarray
     nominal: np.ndarray
+    noise_ranges: dict = field(default_factory=dict)
 
     def __len__(self) -> int:
         return len(self.names)
@@ -208,6 +215,10 @@ def parameter_space(loop: str, mission, uncertainty: Uncertainty) -> ParameterSp
     ``thruster_scale_<a>`` (per controlled axis), ``time_constant``, ``actuation_delay``,
     ``sensing_delay``, ``thruster_noise_scale``.
 
+    The noise-scale parameters are held at 1 (zero-width ranges): robust performance is judged
+    at the specified noise levels, and the mission file's noise ranges are kept in
+    :attr:`ParameterSpace.noise_ranges`, for the noise margins to be compared with.
+
     The nominal of a sensing delay is its lower end (the design has none; the perturbed plant
     with a zero sensing delay is the design plant, see :mod:`.perturbed`).
     """
@@ -231,8 +242,8 @@ def parameter_space(loop: str, mission, uncertainty: Uncertainty) -> ParameterSp
                      mission.thrusters.time_constant_s))
         rows.append(("actuation_delay", *u.actuation_delay_s, mission.delays.drag_free_s))
         rows.append(("sensing_delay", *u.sensing_delay_s, 0.0))
-        rows.append(("doss_noise_scale", *u.doss_noise_scale, 1.0))
-        rows.append(("thruster_noise_scale", *u.thruster_noise_scale, 1.0))
+        noise = {"doss_noise_scale": u.doss_noise_scale,
+                 "thruster_noise_scale": u.thruster_noise_scale}
     elif loop in ("pitch", "roll_yaw"):
         u = uncertainty.attitude
         J = mission.inertia.principal_kg_m2
@@ -248,12 +259,14 @@ def parameter_space(loop: str, mission, uncertainty: Uncertainty) -> ParameterSp
                      mission.thrusters.time_constant_s))
         rows.append(("actuation_delay", *u.actuation_delay_s, mission.delays.attitude_s))
         rows.append(("sensing_delay", *u.sensing_delay_s, 0.0))
-        rows.append(("thruster_noise_scale", *u.thruster_noise_scale, 1.0))
+        noise = {"thruster_noise_scale": u.thruster_noise_scale}
     else:
         raise InputError("argument", "loop", "one of drag_free, pitch, roll_yaw", loop)
+    rows += [(n, 1.0, 1.0, 1.0) for n in noise]      # at the specified levels, not sampled
     names = tuple(r[0] for r in rows)
     lo, hi, nom = (np.array([r[k] for r in rows], dtype=float) for k in (1, 2, 3))
-    return ParameterSpace(loop, names, lo, hi, nom)
+    return ParameterSpace(loop, names, lo, hi, nom,
+                          {n: (float(a), float(b)) for n, (a, b) in noise.items()})
 
 
 MODELS = {
