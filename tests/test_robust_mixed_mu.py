@@ -136,3 +136,17 @@ def test_robust_performance_lower_bound_is_exhibited_and_below_the_upper_bound()
         assert np.linalg.norm(F, 2) >= low.value * (1 - 1e-9)
         up = mixed_mu_descent(M, Structure((REAL, REAL, FULL_COMPLEX), (2, 1, 2))).upper
         assert low.value <= up * (1 + 1e-9)
+
+
+def test_parameter_influence_names_the_block_that_sets_mu_first():
+    """Block-diagonal M: mu is the largest of the blocks' own mu (a real scalar's is |m|, a
+    full complex block's its largest singular value), so holding the parameter of the 2.0 block
+    fixed leaves 0.5 and holding the other leaves 2.0 (analytic)."""
+    from mgrs_design.robust.mu_influence import parameter_influence
+
+    st = Structure((REAL, REAL, FULL_COMPLEX), (1, 2, 1))
+    M = np.diag([0.5, 2.0, 2.0, 0.1]).astype(complex)
+    out = parameter_influence([M], st, [0, 1, 1], ["small", "large"])
+    assert [p.parameter for p in out] == ["large", "small"]
+    assert [p.channels for p in out] == [2, 1]
+    np.testing.assert_allclose([p.peak_mu_rp_without for p in out], [0.5, 2.0], rtol=1e-3)

@@ -200,6 +200,11 @@ def _print_text(s: dict, out: Path) -> None:
               f"(peak mu_RP {_fmt(c['peak_mu_rp'])}, lower {_fmt(c['peak_mu_rp_lower'])}, max "
               f"box scale {_fmt(c['max_box_scale_rp'])}); file verified {c['verified']}: "
               f"{c['file']}")
+        lim = c.get("limiting_parameters") or []
+        if lim:
+            print(f"mc {loop}: peak mu_RP with one parameter held at its centre (most limiting "
+                  "first): " + ", ".join(f"{p['parameter']} {p['peak_mu_rp_without']:.4g}"
+                                         for p in lim[:5]))
     elif c is not None:
         print(f"mc {loop}: certificate ({c['method']}): robust stability {c['robust_stability']}"
               f" (peak mu {_fmt(c['peak_mu_rs'])}, max box scale {_fmt(c['max_box_scale'])}), "

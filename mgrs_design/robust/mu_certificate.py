@@ -27,6 +27,7 @@ from mgrs_design.linsys import frequency_grid_rad_s, is_stable
 from mgrs_design.robust.certificate import INTERVAL_ARGUMENT, cover, npz_bytes, write_npz
 from mgrs_design.robust.lft_reduce import fix_parameters, reduce_lft, reduction_summary
 from mgrs_design.robust.mu_descent import mixed_mu_descent
+from mgrs_design.robust.mu_influence import parameter_influence
 from mgrs_design.robust.mu_lower import rp_lower, rs_lower_real
 from mgrs_design.robust.mu_sweep import realization, sweep
 
@@ -69,6 +70,7 @@ class MuCertificate:
     mu_rp: np.ndarray = field(repr=False)
     mu_rp_complex: np.ndarray = field(repr=False)
     arrays: dict = field(repr=False)
+    limiting_parameters: tuple = ()
 
     @property
     def gap_rp(self) -> float:
@@ -89,7 +91,8 @@ class MuCertificate:
                 "certified_level": num(self.certified_level),
                 "max_box_scale_rs": num(self.max_box_scale_rs),
                 "max_box_scale_rp": num(self.max_box_scale_rp), "channels": self.channels,
-                "listed_frequencies": int(self.arrays["frequencies_rad_s"].size)}
+                "listed_frequencies": int(self.arrays["frequencies_rad_s"].size),
+                "limiting_parameters": [p.as_dict() for p in self.limiting_parameters]}
 
     def to_bytes(self) -> bytes:
         """The certificate file's bytes (``certificate.npz``; byte-identical for equal data)."""
@@ -194,7 +197,9 @@ def mixed_mu_certificate(closed, *, loop: str = "", fixed: dict | None = None,
     max_iter : int
         L-BFGS iterations of each stage of the mixed bound.
     box_scale : bool
-        Compute ``max_box_scale_rp`` (a bisection, several bounds per step).
+        Compute ``max_box_scale_rp`` (a bisection, several bounds per step) and the
+        ``limiting_parameters`` (:func:`~.mu_influence.parameter_influence` at the two
+        frequencies of the largest bounds).
     reduce_rtol : float
         Rank tolerance of the structured reduction.
     """
@@ -239,6 +244,9 @@ def mixed_mu_certificate(closed, *, loop: str = "", fixed: dict | None = None,
                 max_iter=max_iter) if nominal else None
     top = [ws[i] for i in np.argsort(-mu_rp)[:3]]
     scale_rp = _box_scale_rp(real, top, peak_rp, max_iter) if (box_scale and nominal) else math.nan
+    influence = (parameter_influence([real.at(x) for x in top[:2]], real.structure_rp,
+                                     real.index, names, max_iter=max_iter)
+                 if (box_scale and nominal and r) else ())
     covered = bool(cov is not None and cov.covered)
     arrays = {
         "A": real.A, "B": real.B, "C": real.C, "D": real.D,
@@ -258,4 +266,4 @@ def mixed_mu_certificate(closed, *, loop: str = "", fixed: dict | None = None,
         bool(nominal and covered and level < 1.0), covered, peak_rs, lower_rs, peak_rp,
         lower_rp, float(ws[ipk]), level,
         (1.0 / peak_rs) if peak_rs > 0 else math.inf, scale_rp, summary,
-        time.perf_counter() - t0, ws, mu_rs, mu_rp, mu_c, arrays)
+        time.perf_counter() - t0, ws, mu_rs, mu_rp, mu_c, arrays, influence)
