@@ -192,7 +192,7 @@ BAD_EDITS = [
     ("drag_free.toml", ("gain = 1.1915", "gain = -1.1915"), "[w_n] gain"),              # negative
     # a disturbance weight that no longer bounds the 4.9 uNm magnetic line at n (Sec. 5.4)
     ("pitch.toml", ("peak = 42.0", "peak = 30.0"), "[w_d.x.covers[0]] harmonic"),
-    ("roll_yaw.toml", ("zeros_hz = [1.5915e-5]", "zeros_hz = [0.0]"), "[w_p] zeros_hz"),  # corner
+    ("roll_yaw.toml", ("zeros_hz = [1.5915e-4]", "zeros_hz = [0.0]"), "[w_p] zeros_hz"),  # corner
     ("roll_yaw.toml", ("[w_n]\n", "[w_n]\ncolour = \"pink\"\n"), "[w_n] colour"),      # unknown
 ]
 

@@ -104,14 +104,14 @@ def test_a_figure_within_its_tolerance_is_the_same_design(committed):
 
 
 def test_the_peak_of_a_plateau_is_compared_by_value(committed):
-    """roll/yaw's ||N||inf is a plateau from DC to 1 mHz (sigma_max 0.730181 at 1 nHz, 0.730172
+    """roll/yaw's ||N||inf is a plateau from DC to 1 mHz (sigma_max 0.424097 at 1 nHz, 0.424070
     at 1 mHz): its peak frequency is not well defined. A stored peak anywhere on the plateau
     is the same design; a peak where the gain is well below gamma is not."""
     doc = copy.deepcopy(committed["roll_yaw"])
     assert doc["peak_frequency_hz"] == 0.0
     doc["peak_frequency_hz"] = 1e-7
     assert design_equivalence(committed["roll_yaw"], doc).equivalent
-    doc["peak_frequency_hz"] = 1.0      # sigma_max(N) = 0.711 there, gamma 0.730
+    doc["peak_frequency_hz"] = 1.0      # sigma_max(N) = 0.407 there, gamma 0.424
     eq = design_equivalence(committed["roll_yaw"], doc)
     assert [d.quantity for d in eq.differences] == ["peak_frequency_hz"]
 

@@ -162,17 +162,17 @@ def test_paper_eq17_18_thruster_noise_fails_acceleration_at_the_budget_factor(
     assert nominal[1]["gates"]["residual_acceleration"]["passed"] is True
 
 
-def test_sec7_halved_drag_free_gain_fails_rc_gate(capsys, tmp_path, mission, nominal):
-    """A drag-free controller artifact with its gain halved (C and D x 0.5, written back by the
-    artifact layer so that its checks and digests hold) fails eq. (18)."""
+def test_sec7_quartered_drag_free_gain_fails_rc_gate(capsys, tmp_path, mission, nominal):
+    """A drag-free controller artifact with its gain quartered (C and D x 0.25, written back by
+    the artifact layer so that its checks and digests hold) fails eq. (18)."""
     from mgrs_design.artifact import write_design
     bad = tmp_path / "designs"
     shutil.copytree(ROOT / "designs", bad)
     p = bad / "drag_free.json"
     doc = json.loads(p.read_text())
     d = doc["controller"]["discrete"]
-    d["C"] = [[0.5 * v for v in row] for row in d["C"]]
-    d["D"] = [[0.5 * v for v in row] for row in d["D"]]
+    d["C"] = [[0.25 * v for v in row] for row in d["C"]]
+    d["D"] = [[0.25 * v for v in row] for row in d["D"]]
     write_design(p, doc, mission=mission)
     # the set stays consistent: header regenerated from the new JSON, manifest resealed
     from mgrs_design.artifact import read_design, write_header

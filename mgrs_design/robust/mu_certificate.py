@@ -198,8 +198,8 @@ def mixed_mu_certificate(closed, *, loop: str = "", fixed: dict | None = None,
         L-BFGS iterations of each stage of the mixed bound.
     box_scale : bool
         Compute ``max_box_scale_rp`` (a bisection, several bounds per step) and the
-        ``limiting_parameters`` (:func:`~.mu_influence.parameter_influence` at the two
-        frequencies of the largest bounds).
+        ``limiting_parameters`` (:func:`~.mu_influence.parameter_influence` at the peak
+        frequency of the RP bound).
     reduce_rtol : float
         Rank tolerance of the structured reduction.
     """
@@ -244,7 +244,7 @@ def mixed_mu_certificate(closed, *, loop: str = "", fixed: dict | None = None,
                 max_iter=max_iter) if nominal else None
     top = [ws[i] for i in np.argsort(-mu_rp)[:3]]
     scale_rp = _box_scale_rp(real, top, peak_rp, max_iter) if (box_scale and nominal) else math.nan
-    influence = (parameter_influence([real.at(x) for x in top[:2]], real.structure_rp,
+    influence = (parameter_influence([real.at(ws[ipk])], real.structure_rp,
                                      real.index, names, max_iter=max_iter)
                  if (box_scale and nominal and r) else ())
     covered = bool(cov is not None and cov.covered)
