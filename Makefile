@@ -1,5 +1,5 @@
 # mgrs-design: two commands do everything on a fresh machine:
-#   make designs   # create .venv, install, regenerate every design, validate it
+#   make designs   # create .venv, install, regenerate every design and its certificate, validate it
 #   make test      # create .venv if needed, install, run the tests
 SHELL := /bin/bash
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
@@ -37,6 +37,7 @@ venv: $(STAMP)
 
 designs: venv
 	$(BIN)/mgrs-design design all
+	$(BIN)/mgrs-design certify all
 	$(BIN)/mgrs-design check
 	$(BIN)/mgrs-design simulate --hours 8 --seed 0 --controller json
 	$(BIN)/mgrs-design simulate --hours 8 --seed 0 --controller c

@@ -44,8 +44,8 @@ from mgrs_design.errors import ArtifactError, InputError  # noqa: E402
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
-COMMANDS = ("init", "plant", "allocate", "design", "check", "mc", "simulate", "figures", "budget",
-            "serve")
+COMMANDS = ("init", "plant", "allocate", "design", "certify", "check", "mc", "simulate", "figures",
+            "budget", "serve")
 """Command modules, in the order ``--help`` lists them."""
 
 

@@ -25,12 +25,29 @@ from mgrs_design.artifact.validation import LOOPS, loop_dt, sampling_rate_key
 from mgrs_design.artifact.outputset import read_set
 
 __all__ = ["DesignFiles", "document_files", "design_set_files", "set_members", "sampling_mismatch", "header_mismatch",
-           "read_design_files", "load_design_set"]
+           "read_design_files", "load_design_set", "CERTIFICATE_SUFFIX", "certificate_name",
+           "certificate_members"]
+
+CERTIFICATE_SUFFIX = ".certificate.npz"
+"""The mixed-mu certificate of a committed design: ``designs/<loop>.certificate.npz``
+(written by ``mgrs-design certify``, verified by ``check``)."""
 
 
 def set_members(loops: Iterable[str] = LOOPS) -> list[str]:
     """File names of the design set: ``<loop>.json`` and ``<loop>.h`` per loop."""
     return [f"{loop}{ext}" for loop in loops for ext in (".json", ".h")]
+
+
+def certificate_name(loop: str) -> str:
+    """``<loop>.certificate.npz``: the certificate member of ``loop`` in the design set."""
+    return f"{loop}{CERTIFICATE_SUFFIX}"
+
+
+def certificate_members(loops: Iterable[str] = LOOPS) -> list[str]:
+    """The certificate members of the design set, one per loop. They are listed in the set's
+    manifest when present, and carried unchanged when ``design`` rewrites a design (``check``
+    then finds the certificate stale: it names the design it certifies by its sha256)."""
+    return [certificate_name(loop) for loop in loops]
 
 
 @dataclass(frozen=True)

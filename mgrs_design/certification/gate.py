@@ -12,8 +12,9 @@
   ``[margins]`` requirements and against the stored ``metrics.margins``, and every other
   stored figure recomputed or held to what it summarizes (:mod:`mgrs_design.certification.figures`).
 
-The whole set (:func:`check_design_set`: every declared loop, the manifest, optionally the
-rebuild) is what ``mgrs-design check`` runs; ``commands/check.py`` is its command line.
+The whole set (:func:`check_design_set`: every declared loop, the manifest, each loop's mixed-mu
+certificate (:mod:`mgrs_design.certification.mu_gate`), optionally the rebuild) is what
+``mgrs-design check`` runs; ``commands/check.py`` is its command line.
 """
 
 from __future__ import annotations
@@ -423,7 +424,7 @@ class SetCheck:
 
 def check_design_set(root: Path, mission, loops, *, rebuild: Callable | None = None,
                      on_line: Callable[[str, str], None] = lambda kind, line: None,
-                     **tolerances) -> SetCheck:
+                     certificates: bool = True, **tolerances) -> SetCheck:
     """Check every declared loop's design in ``<root>/designs`` (:func:`check_design`).
 
     Parameters
@@ -439,6 +440,10 @@ def check_design_set(root: Path, mission, loops, *, rebuild: Callable | None = N
     on_line : callable
         ``on_line(kind, line)`` as each result is known, ``kind`` one of ``"ok"``, ``"fail"``
         and ``"error"`` (an unreadable file).
+    certificates : bool
+        Also run the certificate gates on each loop's ``<loop>.certificate.npz``
+        (:func:`mgrs_design.certification.mu_gate.certificate_check`: "mu certificate",
+        "robust performance"); each loop's report then holds ``certificate``.
     **tolerances
         ``gamma_rtol``, ``norm_cross_rtol``, ``margin_rtol``, ``figure_rtol`` of
         :func:`check_design` (the defaults of this module).
@@ -448,6 +453,7 @@ def check_design_set(root: Path, mission, loops, *, rebuild: Callable | None = N
     SetCheck
     """
     from mgrs_design.artifact.outputset import load_manifest
+    from mgrs_design.certification.mu_gate import certificate_check
 
     ddir = Path(root) / "designs"
     report: dict = {"designs": str(ddir), "loops": {}, "failures": []}
@@ -491,6 +497,10 @@ def check_design_set(root: Path, mission, loops, *, rebuild: Callable | None = N
             entry["verdict"], entry["error"] = "unreadable", str(exc)
             status = 2
             continue
+        if certificates:
+            cert = certificate_check(ddir, loop, manifest)
+            entry["certificate"] = cert.as_dict()
+            fails, summary = fails + cert.failures, f"{summary}; {cert.summary}"
         for line in fails:
             fail(line, loop)
         if fails:

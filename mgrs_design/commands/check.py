@@ -32,6 +32,14 @@ from the bytes on disk (each file read once), then, independently of the numbers
   N_rate, the discrete loop's figures, state counts, flags, the full-order figures against the
   reduction rule, ``provenance.version``) recomputed or held to what it summarizes
   (:mod:`mgrs_design.certification.figures`, ``FIGURE_RTOL_DEFAULT``).
+* the certificate gates (:mod:`mgrs_design.certification.mu_gate`), unless
+  ``--no-certificate``: "mu certificate", ``designs/<loop>.certificate.npz`` present, listed in
+  ``SHA256SUMS``, bound to the design on disk (the sha256 of ``designs/<loop>.json``: a
+  certificate made for an earlier design is stale, "run mgrs-design certify LOOP") and
+  re-verified from the file alone by the independent verifier (numpy eigenvalues only); and
+  "robust performance", the verified bound of mu_RP over the whole mission box below 1. Each
+  loop's line (and ``certificate`` in ``--json``) reports robust stability, robust performance
+  and the verified peak mu_RP upper bound.
 
 The certification itself is :mod:`mgrs_design.certification.gate` (:func:`~mgrs_design.certification.gate.check_design_set`
 over the set, :func:`~mgrs_design.certification.gate.check_design` per loop, the same gate ``design`` runs
@@ -48,7 +56,9 @@ The project folder is ``--root`` or else the nearest parent of the current direc
 
 ``--json`` prints one JSON object on stdout: ``passed``, ``status`` (the exit status),
 ``designs``, ``loops`` (per loop its ``file``, ``verdict`` ``pass``/``fail``/``missing``/
-``unreadable``, its ``failures`` and, when it passes, its ``summary``; ``error`` when
+``unreadable``, its ``failures``, its ``certificate`` (``file``, ``verdict``
+``verified``/``missing``/``stale``/``refused``, ``robust_stability``, ``robust_performance``,
+``peak_mu_rp_upper``, ``frequencies``) and, when it passes, its ``summary``; ``error`` when
 unreadable), the set's own ``failures`` (content digests) and, with ``--rebuild``, ``rebuild``.
 The ``ok`` and ``FAIL`` lines go to stderr.
 
@@ -83,8 +93,10 @@ def register(subparsers) -> None:
                               "declared loop present, content digests, closed-loop stability and "
                               "||N||inf < 1 recomputed from the file (and by SLICOT AB13DD), the "
                               "stored gamma, input-file staleness, the discretization, the "
-                              "discrete loop, the C header and every stability margin against "
-                              "the mission's [margins]. Exit 0 all pass, 1 a check failed, 2 a "
+                              "discrete loop, the C header, every stability margin against "
+                              "the mission's [margins], and each design's mixed-mu certificate "
+                              "(designs/<loop>.certificate.npz, re-verified from the file; "
+                              "robust performance over the mission box). Exit 0 all pass, 1 a check failed, 2 a "
                               "design file is corrupt.")
     add_root_option(p)
     p.add_argument("--gamma-rtol", type=relative_tolerance, default=None,
@@ -104,6 +116,9 @@ def register(subparsers) -> None:
                    help="also re-synthesize every loop in memory and require each committed design "
                         "to be equivalent to it (same systems, every figure within its "
                         "tolerance; docs/export.md)")
+    p.add_argument("--no-certificate", action="store_false", dest="certificates",
+                   help="skip the mu certificate and robust performance gates (the design "
+                        "gate alone, as design runs it before it writes)")
     p.add_argument("--json", action="store_true",
                    help="print one JSON object on stdout (the verdict and failures of each "
                         "loop and of the set); messages stay on stderr")
@@ -150,6 +165,7 @@ def _run(args) -> int:
     res = check_design_set(
         root, mission, LOOPS, on_line=on_line,
         rebuild=rebuild_failures if getattr(args, "rebuild", False) else None,
+        certificates=bool(getattr(args, "certificates", True)),
         gamma_rtol=given("gamma_rtol", GAMMA_RTOL_DEFAULT),
         norm_cross_rtol=given("norm_rtol", NORM_CROSS_RTOL_DEFAULT),
         margin_rtol=given("margin_rtol", MARGIN_RTOL_DEFAULT),

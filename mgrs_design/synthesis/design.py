@@ -467,7 +467,7 @@ def write_design_set(docs: Sequence[dict], root: str | Path = ".") -> list[Desig
     list of DesignWrite
         One per document, saying whether its files were written and why.
     """
-    from mgrs_design.artifact.designset import set_members
+    from mgrs_design.artifact.designset import certificate_members, set_members
     from mgrs_design.artifact import LOOPS as DECLARED
     from mgrs_design.artifact.outputset import MANIFEST_NAME, commit_set, load_manifest
 
@@ -492,7 +492,10 @@ def write_design_set(docs: Sequence[dict], root: str | Path = ".") -> list[Desig
             return out
         out = [DesignWrite(w.loop, w.json_path, w.header_path, True,
                            f"{w.reason}; {MANIFEST_NAME} rewritten") for w in out]
-    commit_set(ddir, files, carry=[m for m in set_members(DECLARED) if m not in files],
+    # the committed certificates are carried as they are (listed): check refuses one whose
+    # design changed (it names the design's sha256), and `mgrs-design certify` renews it
+    members = set_members(DECLARED) + certificate_members(DECLARED)
+    commit_set(ddir, files, carry=[m for m in members if m not in files],
                keep_other_files=True)
     return out
 

@@ -1,0 +1,199 @@
+"""The committed certificates: ``designs/<loop>.certificate.npz`` for each exported controller.
+
+:func:`certify_designs` is what ``mgrs-design certify`` (and ``make designs``, after ``design
+all``) runs. For each loop it reads the verified, current design set
+(:func:`~mgrs_design.artifact.designset.load_design_set`), closes the loop's mission box
+(``--model mission``: the ``[uncertainty]`` table, every noise scale at the specification) with
+the design's exported controller (:func:`~.perturbed.closed_loop_lft`) and makes its mixed-mu
+certificate with the maker ``mgrs-design mc`` uses (:func:`~.mu_certificate.mixed_mu_certificate`
+with :func:`~.mu_certificate.noise_at_specification`, the file checked by the independent
+verifier before anything is claimed, :func:`~.run.claimed_certificate`). Each file also holds
+what binds it to its design (:data:`BINDING_KEYS`): the loop, the design file's name and the
+sha256 of its bytes, so that ``check`` refuses a certificate whose design changed since
+(:mod:`mgrs_design.certification.mu_gate`).
+
+The certificates are members of the design set: they are committed with
+:func:`~mgrs_design.artifact.outputset.commit_set` into ``designs/`` together with the set's
+other members (carried unchanged, listed in the one ``SHA256SUMS``), so a reader holding the
+set's lock sees a whole set. A certificate whose bytes are those already committed is kept and
+nothing is written when every one is. The same design set, mission file and package give
+byte-identical files (the maker is deterministic, the archive has fixed member times).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Iterable
+
+import numpy as np
+
+from mgrs_design.artifact.designset import certificate_members, certificate_name
+
+__all__ = ["BINDING_KEYS", "MODEL", "CertifyResult", "design_certificate", "certify_designs"]
+
+MODEL = "mission"
+"""The model of what varies that the committed certificates cover (:data:`~.uncertainty.MODELS`)."""
+
+BINDING_KEYS = ("loop", "design_file", "design_sha256", "model", "noise_levels")
+"""Text members of a committed certificate besides the verifier's arrays: the loop, the design
+file it certifies (``<loop>.json``), the sha256 of that file's bytes, the model of what varies
+(``mission``) and the noise levels (``specification``: every noise scale at 1)."""
+
+
+@dataclass(frozen=True)
+class CertifyResult:
+    """One loop's certificate as :func:`certify_designs` made it.
+
+    Attributes
+    ----------
+    loop : str
+    path : Path
+        ``designs/<loop>.certificate.npz``.
+    summary : dict
+        The maker's figures (:meth:`~.mu_certificate.MuCertificate.as_dict`) and the
+        independent verifier's (``verified``, ``verified_level``, ``robust_performance``, ...),
+        as ``mc`` reports them, and ``design_sha256``.
+    data : bytes
+        The file's bytes.
+    written : bool
+        False when the committed file already had these bytes.
+    seconds : float
+        Time to make the certificate.
+    """
+
+    loop: str
+    path: Path
+    summary: dict
+    data: bytes
+    written: bool
+    seconds: float
+
+    @property
+    def line(self) -> str:
+        """One summary line: the verified level, what it certifies, written or kept."""
+        s = self.summary
+        lvl = s.get("verified_level")
+        level = "refused by the independent check" if lvl is None else f"mu_RP <= {lvl:.4g}"
+        state = ("robust performance certified" if s["robust_performance"]
+                 else "robust performance not certified")
+        return (f"{self.loop}: {level} over the {MODEL} box at the specified noise levels "
+                f"({state}; peak mu_RP {_num(s.get('peak_mu_rp'))}, lower bound "
+                f"{_num(s.get('peak_mu_rp_lower'))}; {s['listed_frequencies']} frequencies); "
+                f"{'wrote' if self.written else 'kept'} {self.path}")
+
+
+def _num(x) -> str:
+    return "n/a" if x is None or not math.isfinite(x) else f"{x:.4g}"
+
+
+def design_certificate(loop: str, mission, uncertainty, weights, design, design_sha256: str,
+                       path: Path | None = None) -> tuple[dict, bytes]:
+    """The certificate of one exported controller over its loop's mission box.
+
+    Parameters
+    ----------
+    loop : str
+    mission, uncertainty, weights
+        The loop's inputs (:func:`mgrs_design.synthesis.design.load_inputs`,
+        :func:`~.uncertainty.load_uncertainty`).
+    design : Design
+        The verified design (its continuous controller closes the loop).
+    design_sha256 : str
+        sha256 of the design file's bytes, written into the certificate.
+    path : Path, optional
+        Where the file goes (named in the summary's ``file``).
+
+    Returns
+    -------
+    summary : dict
+        See :attr:`CertifyResult.summary`.
+    data : bytes
+        The ``.npz`` bytes.
+    """
+    from mgrs_design.robust.mu_certificate import mixed_mu_certificate, noise_at_specification
+    from mgrs_design.robust.perturbed import closed_loop_lft
+    from mgrs_design.robust.run import claimed_certificate
+    from mgrs_design.robust.uncertainty import model_space
+
+    space = model_space(loop, mission, uncertainty, MODEL)
+    closed = closed_loop_lft(loop, mission, weights, space, design.K.abcd())
+    cert = mixed_mu_certificate(closed, loop=loop, fixed=noise_at_specification(space))
+    binding = {"loop": loop, "design_file": f"{loop}.json", "design_sha256": design_sha256,
+               "model": MODEL, "noise_levels": "specification"}
+    cert = dataclasses.replace(cert, arrays={**cert.arrays,
+                                             **{k: np.array(v) for k, v in binding.items()}})
+    summary, data = claimed_certificate(cert, None if path is None else path.parent)
+    if path is not None:
+        summary["file"] = str(path)
+    summary["design_sha256"] = design_sha256
+    summary["fixed_at_specification"] = sorted(noise_at_specification(space))
+    return summary, data
+
+
+def certify_designs(root, loops: Iterable[str], *,
+                    progress: Callable[[str], None] | None = None) -> list[CertifyResult]:
+    """Make and commit the certificate of every loop in ``loops`` into ``<root>/designs``.
+
+    Parameters
+    ----------
+    root : path-like
+        The project folder.
+    loops : iterable of str
+        The loops to certify (each must have its verified, current design).
+    progress : callable, optional
+        ``progress(line)`` before each loop's certificate (the long part, tens of seconds).
+
+    Returns
+    -------
+    list of CertifyResult
+
+    Raises
+    ------
+    ArtifactError
+        The design set is missing, tampered with or stale (one line; nothing is written), or
+        ``designs/`` cannot be written.
+    InputError
+        A bad ``[uncertainty]`` table.
+    """
+    import time
+
+    from threadpoolctl import threadpool_limits
+
+    from mgrs_design.artifact.designset import load_design_set, set_members
+    from mgrs_design.artifact.outputset import commit_set, load_manifest
+    from mgrs_design.artifact.validation import LOOPS as DECLARED
+    from mgrs_design.inputs.project import DESIGNS_DIR, MISSION_FILE
+    from mgrs_design.robust.uncertainty import load_uncertainty
+    from mgrs_design.synthesis.design import load_inputs
+
+    say = progress or (lambda line: None)
+    root = Path(root)
+    ddir = root / DESIGNS_DIR
+    loops = list(loops)
+    inputs = {loop: load_inputs(loop, root) for loop in loops}   # every input checked first
+    uncertainty = load_uncertainty(root / MISSION_FILE)
+    mission = inputs[loops[0]].mission
+    designs = load_design_set(ddir, mission, root, loops=loops)
+    listed = load_manifest(ddir)["files"]
+    out = []
+    with threadpool_limits(limits=1, user_api="blas"):     # the same bytes on every run
+        for loop in loops:
+            say(f"certify {loop} (mixed mu over the {MODEL} box)")
+            t0 = time.perf_counter()
+            path = ddir / certificate_name(loop)
+            summary, data = design_certificate(loop, mission, uncertainty,
+                                               inputs[loop].weights, designs[loop],
+                                               listed[f"{loop}.json"], path)
+            same = listed.get(path.name) == hashlib.sha256(data).hexdigest()
+            out.append(CertifyResult(loop, path, summary, data, not same,
+                                     time.perf_counter() - t0))
+    if any(r.written for r in out):
+        members = set_members(DECLARED) + certificate_members(DECLARED)
+        files = {r.path.name: r.data for r in out}
+        commit_set(ddir, files, carry=[m for m in members if m not in files],
+                   keep_other_files=True)
+    return out
