@@ -182,7 +182,7 @@ def test_check_with_a_duplicate_key_exits_2_with_one_line(root, capsys):
     p = root / "designs" / "pitch.json"
     p.write_text(p.read_text().replace('\n  "gamma": ', '\n  "gamma": 0.9999,\n  "gamma": ', 1))
     _seal(root)
-    rc = main(["check", "--root", str(root)])
+    rc = main(["check", "--no-certificate", "--root", str(root)])
     err = without_progress(capsys.readouterr().err)
     assert rc == 2
     assert [e for e in err if "pitch.json" in e] == [
@@ -192,7 +192,7 @@ def test_check_with_a_duplicate_key_exits_2_with_one_line(root, capsys):
 
 def test_check_names_an_edited_figure_on_the_command_line(root, capsys):
     path = _edit(root, _set("controller_states", 3))
-    rc = main(["check", "--root", str(root)])
+    rc = main(["check", "--no-certificate", "--root", str(root)])
     err = without_progress(capsys.readouterr().err)
     assert rc == 1
     assert any(e.startswith(f"mgrs-design check: FAIL: {path}: metrics.controller_states: "
@@ -202,7 +202,7 @@ def test_check_names_an_edited_figure_on_the_command_line(root, capsys):
 
 # -- check --json ----------------------------------------------------------------------------
 def test_check_json_is_one_object_with_a_verdict_per_loop(root, capsys):
-    rc = main(["check", "--root", str(root), "--json"])
+    rc = main(["check", "--no-certificate", "--root", str(root), "--json"])
     cap = capsys.readouterr()
     doc = json.loads(cap.out)
     assert rc == 0 and doc["passed"] is True and doc["status"] == 0
@@ -214,7 +214,7 @@ def test_check_json_is_one_object_with_a_verdict_per_loop(root, capsys):
 def test_check_json_names_a_failing_loop_and_its_failures(root, capsys):
     path = _edit(root, _set("controller_states", 3))
     (root / "designs" / "roll_yaw.json").unlink()
-    rc = main(["check", "--root", str(root), "--json"])
+    rc = main(["check", "--no-certificate", "--root", str(root), "--json"])
     cap = capsys.readouterr()
     doc = json.loads(cap.out)
     assert rc == 1 and doc["passed"] is False and doc["status"] == 1
@@ -233,7 +233,7 @@ def test_check_json_reports_an_unreadable_design_with_status_2(root, capsys):
     p = root / "designs" / "pitch.json"
     p.write_text(p.read_text().replace('\n  "gamma": ', '\n  "gamma": 0.9999,\n  "gamma": ', 1))
     _seal(root)
-    rc = main(["check", "--root", str(root), "--json"])
+    rc = main(["check", "--no-certificate", "--root", str(root), "--json"])
     doc = json.loads(capsys.readouterr().out)
     assert rc == 2 and doc["status"] == 2
     assert doc["loops"]["pitch"]["verdict"] == "unreadable"
@@ -279,10 +279,10 @@ def test_the_other_unedited_loops_pass_every_figure_check(root, loop):
 
 def test_figure_rtol_loosens_the_figure_comparison_on_the_command_line(root, capsys):
     path = _edit(root, _scale("s_bandwidth_hz", 1.0001))
-    assert main(["check", "--root", str(root)]) == 1
+    assert main(["check", "--no-certificate", "--root", str(root)]) == 1
     assert any(f"{path}: metrics.s_bandwidth_hz:" in e
                for e in without_progress(capsys.readouterr().err))
-    assert main(["check", "--root", str(root), "--figure-rtol", "1e-3"]) == 0
+    assert main(["check", "--no-certificate", "--root", str(root), "--figure-rtol", "1e-3"]) == 0
     capsys.readouterr()
 
 

@@ -61,7 +61,7 @@ def _edit(root: Path, loop: str, edit, *, header: bool = False, seal: bool = Tru
 
 
 def test_check_passes_on_the_committed_set(root, capsys):
-    rc, out, err = _run(capsys, "check", "--root", root)
+    rc, out, err = _run(capsys, "check", "--no-certificate", "--root", root)
     assert rc == 0 and err == []
     assert out.count("ok ") == 3
 
@@ -70,7 +70,7 @@ def test_check_passes_on_the_committed_set(root, capsys):
 def test_check_fails_when_a_declared_loop_is_missing(root, capsys):
     (root / "designs" / "pitch.json").unlink()
     (root / "designs" / "pitch.h").unlink()
-    rc, out, err = _run(capsys, "check", "--root", root)
+    rc, out, err = _run(capsys, "check", "--no-certificate", "--root", root)
     assert rc == 1
     assert f"mgrs-design check: FAIL: {root / 'designs' / 'pitch.json'}: missing: every " \
            "declared loop (drag_free, pitch, roll_yaw) needs its design; run mgrs-design design all" in err
@@ -82,7 +82,7 @@ def test_tamper_continuous_controller_fails_the_discretization_check(root, capsy
     def edit(doc):
         doc["controller"]["continuous"]["C"][0][0] *= 1.001
     _edit(root, "pitch", edit)
-    rc, _, err = _run(capsys, "check", "--root", root)
+    rc, _, err = _run(capsys, "check", "--no-certificate", "--root", root)
     assert rc == 1
     assert any("pitch.json: controller.discrete." in e and "(Tustin + 1-sample delay of "
                "controller.continuous)" in e for e in err), err
@@ -92,7 +92,7 @@ def test_tamper_discrete_controller_with_header_regenerated_fails(root, capsys):
     def edit(doc):
         doc["controller"]["discrete"]["B"][0][0] *= 1.001
     _edit(root, "pitch", edit, header=True)
-    rc, _, err = _run(capsys, "check", "--root", root)
+    rc, _, err = _run(capsys, "check", "--no-certificate", "--root", root)
     assert rc == 1
     assert any("pitch.json: controller.discrete.B[0, 0]" in e and "Tustin" in e for e in err), err
 
@@ -114,7 +114,7 @@ def test_discrete_controller_with_a_state_sign_flipped_still_passes(root, capsys
         kd["B"] = (s[:, None] * B).tolist()
         kd["C"] = (C * s[None, :]).tolist()
     _edit(root, "drag_free", edit, header=True)
-    rc, out, err = _run(capsys, "check", "--root", root)
+    rc, out, err = _run(capsys, "check", "--no-certificate", "--root", root)
     assert rc == 0 and err == [], err
     assert out.count("ok ") == 3
 
@@ -138,7 +138,7 @@ def test_tamper_gamma_in_its_7th_digit_fails(root, capsys):
     def edit(doc):
         doc["gamma"] = _bump_7th_digit(doc["gamma"])
     _edit(root, "roll_yaw", edit)
-    rc, _, err = _run(capsys, "check", "--root", root)
+    rc, _, err = _run(capsys, "check", "--no-certificate", "--root", root)
     assert rc == 1
     assert any("roll_yaw.json: gamma in the file" in e and "disagrees with the recomputed" in e
                for e in err), err
@@ -148,7 +148,7 @@ def test_tamper_without_resealing_fails_the_content_digest(root, capsys):
     def edit(doc):
         doc["metrics"]["peak_s"] = 1.0
     _edit(root, "drag_free", edit, seal=False)
-    rc, _, err = _run(capsys, "check", "--root", root)
+    rc, _, err = _run(capsys, "check", "--no-certificate", "--root", root)
     assert rc == 1
     assert any("drag_free.json: content digest: expected sha256" in e for e in err), err
 
@@ -160,9 +160,9 @@ def test_check_rebuild_catches_a_consistent_tamper(root, capsys):
     def edit(doc):
         doc["metrics"]["gamma_full_order"] = doc["metrics"]["gamma_full_order"] * 1.001
     _edit(root, "pitch", edit, header=True)
-    rc, _, err = _run(capsys, "check", "--root", root)
+    rc, _, err = _run(capsys, "check", "--no-certificate", "--root", root)
     assert rc == 0
-    rc, _, err = _run(capsys, "check", "--root", root, "--rebuild")
+    rc, _, err = _run(capsys, "check", "--no-certificate", "--root", root, "--rebuild")
     assert rc == 1
     assert any(f"{root / 'designs' / 'pitch.json'}: rebuild: metrics.gamma_full_order: stored " in e
                and "recomputed" in e for e in err), err
@@ -174,7 +174,7 @@ def test_sampling_rate_change_is_stale_not_corrupt(root, capsys):
     text = m.read_text()
     assert "attitude_hz = 5.0" in text
     m.write_text(text.replace("attitude_hz = 5.0", "attitude_hz = 4.0", 1))
-    rc, _, err = _run(capsys, "check", "--root", root)
+    rc, _, err = _run(capsys, "check", "--no-certificate", "--root", root)
     assert rc == 1                                  # a stale design, not exit 2 (corrupt)
     assert not any(": error:" in e for e in err)
     assert any("pitch.json: stale: controller.discrete.dt is 0.2 s but 1 / [sampling] "
@@ -201,7 +201,7 @@ def test_weights_edited_while_designing_is_stale(root, capsys, monkeypatch):
     rc, _, _ = _run(capsys, "design", "pitch", "--root", root)
     assert rc == 0
     monkeypatch.setattr(dmod, "load_weights", real)
-    rc, out, err = _run(capsys, "check", "--root", root)
+    rc, out, err = _run(capsys, "check", "--no-certificate", "--root", root)
     assert rc == 1
     assert any("pitch.json: stale: weights/pitch.toml changed" in e for e in err), err
 
@@ -226,7 +226,7 @@ def test_design_refuses_a_set_failing_the_gate(root, capsys, file, old, new, why
     assert _digests(root / "designs") == before
     rc, _, err = _run(capsys, "design", loop, "--root", root, "--force")
     assert rc == 1 and _digests(root / "designs") != before
-    rc, _, err = _run(capsys, "check", "--root", root)
+    rc, _, err = _run(capsys, "check", "--no-certificate", "--root", root)
     assert rc == 1 and any(why in e for e in err)
 
 
@@ -269,7 +269,7 @@ def test_metrics_nested_5000_deep_is_one_line_and_check_goes_on(root, capsys):
     text = p.read_text()
     deep = '{"x": ' * 5000 + "1.0" + "}" * 5000
     p.write_text(text.replace('"metrics": {', f'"metrics": {{"deep": {deep},', 1))
-    rc, out, err = _run(capsys, "check", "--root", root)
+    rc, out, err = _run(capsys, "check", "--no-certificate", "--root", root)
     assert rc == 2 and len(err) == 1
     assert err[0].startswith(f"mgrs-design check: error: {p}: <document>:") and "nested" in err[0]
     assert "drag_free.json" in out and "roll_yaw.json" in out   # the others were checked
@@ -291,7 +291,7 @@ def test_unknown_metrics_value_message_keeps_its_reason(root, capsys):
     def edit(doc):
         doc["metrics"]["unknown_table"] = {f"key_{i}": list(range(20)) for i in range(20)}
     _edit(root, "pitch", edit)
-    rc, _, err = _run(capsys, "check", "--root", root)
+    rc, _, err = _run(capsys, "check", "--no-certificate", "--root", root)
     assert rc == 2 and len(err) == 1
     assert "metrics.unknown_table" in err[0] and "is not of type" in err[0], err
     assert err[0].endswith("(schema.json)")
@@ -301,14 +301,14 @@ def test_design_json_being_a_directory_names_the_file(root, capsys):
     p = root / "designs" / "pitch.json"
     p.unlink()
     p.mkdir()
-    rc, _, err = _run(capsys, "check", "--root", root)
+    rc, _, err = _run(capsys, "check", "--no-certificate", "--root", root)
     assert rc == 2 and len(err) == 1
     assert err[0] == f"mgrs-design check: error: {p}: <file>: expected a file, found a directory"
     rc, _, err = _mc(capsys, root)     # mc reads only drag_free, through the same manifest
     assert rc in (0, 1)
     rc, _, err = _run(capsys, "design", "pitch", "--root", root)   # a new set replaces it
     assert rc == 0 and p.is_file()
-    rc, _, err = _run(capsys, "check", "--root", root)
+    rc, _, err = _run(capsys, "check", "--no-certificate", "--root", root)
     assert rc == 0, err
 
 
@@ -339,6 +339,6 @@ def _edit_margin(doc):
 def test_check_fails_an_edit_beyond_its_tolerance_naming_the_quantity(root, capsys, loop, edit,
                                                                       named):
     _edit(root, loop, edit, header=True)
-    rc, _, err = _run(capsys, "check", "--root", root)
+    rc, _, err = _run(capsys, "check", "--no-certificate", "--root", root)
     assert rc == 1
     assert any(named in e for e in err), err

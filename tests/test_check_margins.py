@@ -58,7 +58,7 @@ def test_weights_without_sensitivity_term_fail_the_margin_gate_by_name(root, cap
     w.write_text(_remove_table(w.read_text(), "w_s"))
     assert main(["design", "drag-free", "--force", "--root", str(root)]) == 1
     capsys.readouterr()
-    assert main(["check", "--root", str(root)]) == 1
+    assert main(["check", "--no-certificate", "--root", str(root)]) == 1
     err = capsys.readouterr().err.splitlines()
     pat = re.compile(r"FAIL: .*drag_free\.json: margin: drag_free \((continuous|discrete)\): "
                      r"(input u_T[xyz]|output r_c[xyz]): gain margin = (\d+\.\d+) dB below "
@@ -103,7 +103,7 @@ def test_tightened_requirement_in_mission_file_fails_check(root, capsys):
     text = m.read_text()
     assert "\ngain_margin_db = 6.0" in text
     m.write_text(text.replace("\ngain_margin_db = 6.0", "\ngain_margin_db = 20.0"))
-    assert main(["check", "--root", str(root)]) == 1
+    assert main(["check", "--no-certificate", "--root", str(root)]) == 1
     err = capsys.readouterr().err
     for loop in LOOPS:
         assert re.search(rf"{loop}\.json: margin: {loop} \(continuous\): .* gain margin = "

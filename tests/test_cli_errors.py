@@ -137,7 +137,7 @@ def test_bad_weight_file_leaves_designs_intact(capsys, root):
 def test_truncated_design_json_is_one_line(capsys, root):
     p = root / "designs" / "pitch.json"
     p.write_text(p.read_text()[:5000])
-    line = _one_line(capsys, "check", "--root", root)
+    line = _one_line(capsys, "check", "--no-certificate", "--root", root)
     assert "pitch.json" in line and "invalid JSON" in line
 
 

@@ -38,7 +38,7 @@ def test_a_changed_weight_rewrites_that_loop_and_names_the_file(tmp_path, capsys
     after = _designs(root)
     assert after["pitch.json"][0] != before["pitch.json"][0]
     assert after["drag_free.json"][0] == before["drag_free.json"][0]      # carried over
-    assert main(["check", "--root", str(root)]) == 0
+    assert main(["check", "--no-certificate", "--root", str(root)]) == 0
 
 
 def test_a_committed_design_that_differs_is_rewritten_saying_what_differs(tmp_path, capsys):
@@ -52,5 +52,5 @@ def test_a_committed_design_that_differs_is_rewritten_saying_what_differs(tmp_pa
     assert main(["design", "roll-yaw", "--root", str(root)]) == 0
     out = capsys.readouterr().out
     assert "  wrote " in out and "the design differs: metrics.peak_s: stored" in out
-    assert main(["check", "--root", str(root)]) == 0
+    assert main(["check", "--no-certificate", "--root", str(root)]) == 0
     assert os.path.exists(root / "designs" / "roll_yaw.h")

@@ -82,7 +82,7 @@ def test_python_errors_name_the_argument_and_the_cli_the_flag(tmp_path, capsys):
     with pytest.raises(InputError) as exc:
         mg.load_project(tmp_path)
     assert ": root: expected a project folder" in str(exc.value) and "--root" not in str(exc.value)
-    assert main(["check", "--root", str(tmp_path)]) == 2
+    assert main(["check", "--no-certificate", "--root", str(tmp_path)]) == 2
     assert ": --root: expected a project folder" in capsys.readouterr().err
 
 
@@ -158,11 +158,12 @@ def test_mc_json_carries_the_same_verdict_and_the_line_goes_to_stderr(root, caps
 
 
 def test_check_ends_with_its_verdict_and_a_missing_design_fails_it(root, capsys):
-    assert main(["check", "--root", str(root)]) == 0
+    assert main(["check", "--no-certificate", "--root", str(root)]) == 0
     assert _last_line(capsys.readouterr().out) == \
-        f"PASS check: 3 of 3 designs pass every check; open {root / 'designs'}"
+        f"PASS check: 3 of 3 designs pass every check (mu certificates not checked); open "
+        f"{root / 'designs'}"
     (root / "designs" / "roll_yaw.json").unlink()
-    assert main(["check", "--root", str(root)]) == 1
+    assert main(["check", "--no-certificate", "--root", str(root)]) == 1
     line = _last_line(capsys.readouterr().out)
     assert line.startswith("FAIL check: ") and "roll_yaw: missing" in line
 

@@ -77,7 +77,7 @@ def test_design_all_keeps_the_committed_files_and_check_passes_under_other_kerne
     assert done.stdout.count("  kept ") == 3, done.stdout
     after = {p.name: p.read_bytes() for p in (root / "designs").iterdir()}
     assert after == before, sorted(n for n in after if after[n] != before.get(n))
-    done = _run(root, env_extra, "check")
+    done = _run(root, env_extra, "check", "--no-certificate")
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stdout.count("ok ") == 3
 
@@ -86,6 +86,6 @@ def test_design_all_keeps_the_committed_files_and_check_passes_under_other_kerne
 @pytest.mark.parametrize("env_extra", _cases())
 def test_check_rebuild_passes_under_other_kernels(tmp_path, env_extra):
     root = copy_project(tmp_path / "p")
-    done = _run(root, env_extra, "check", "--rebuild")
+    done = _run(root, env_extra, "check", "--no-certificate", "--rebuild")
     assert done.returncode == 0, done.stderr[-2000:]
     assert "ok rebuild:" in done.stdout

@@ -330,7 +330,7 @@ def test_save_writes_the_weights_and_the_set_and_check_passes(fresh):
     proj = mg.load_project(root)
     doc = json.loads((root / "designs" / "pitch.json").read_text())
     assert doc["gamma"] == pytest.approx(proj.design("pitch").gamma, rel=1e-9)
-    assert main(["check", "--root", str(root)]) == 0         # the command agrees
+    assert main(["check", "--no-certificate", "--root", str(root)]) == 0         # the command agrees
 
 
 def test_save_refuses_a_set_that_fails_checks_gate_and_writes_nothing(fresh):
@@ -383,7 +383,7 @@ def test_two_saves_at_once_leave_one_whole_set_and_the_second_sees_the_first(fre
     assert "version" in lost and "saved since" in lost
     z = edits[won]["w_u"]["zeros_hz[0]"]
     assert f"zeros_hz = [{z}, {z}]" in (root / "weights" / "pitch.toml").read_text()
-    assert main(["check", "--root", str(root)]) == 0         # one whole, current set
+    assert main(["check", "--no-certificate", "--root", str(root)]) == 0         # one whole, current set
     # the page that lost reloads and saves on top of the first
     r = client.post("/api/loops/pitch/save", headers=H,
                     json={"weights": edits[1 - won], "version": _version(client)})

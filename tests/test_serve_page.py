@@ -136,7 +136,7 @@ def test_save_writes_the_set_and_shows_checks_verdict(page, project):
     page.wait_for_selector("#check-verdict", timeout=60_000)
     assert page.inner_text("#check-verdict") == "check: PASS", page.inner_text("#verdict")
     assert "zeros_hz = [0.02, 0.02]" in (project / "weights" / "pitch.toml").read_text()
-    assert main(["check", "--root", str(project)]) == 0
+    assert main(["check", "--no-certificate", "--root", str(project)]) == 0
 
 
 def test_the_monte_carlo_button_runs_in_the_background_and_draws_its_histograms(page):

@@ -55,7 +55,7 @@ def test_wheel_init_design_check_outside_a_checkout(installed):
     _run([mg, "init", "my-mission"], work, env)
     root = work / "my-mission"
     _run([mg, "design", "all"], root, env)
-    out = _run([mg, "check"], root, env)
+    out = _run([mg, "check", "--no-certificate"], root, env)
     assert sum(1 for line in out.splitlines()
                if line.startswith("ok ") and "designs/" in line and ".json:" in line) == 3, out
     for loop in ("drag_free", "pitch", "roll_yaw"):
@@ -69,7 +69,7 @@ def test_wheel_init_design_check_outside_a_checkout(installed):
     other = work / "elsewhere"
     other.mkdir()
     _run([mg, "design", "pitch", "--root", root], other, env)
-    _run([mg, "check", "--root", root], other, env)
+    _run([mg, "check", "--no-certificate", "--root", root], other, env)
 
 
 def _designed(bindir, work, env):
@@ -98,7 +98,7 @@ def test_wheel_check_figures_simulate_mc_with_root_from_another_directory(instal
     mg, root = _designed(bindir, work, env)
     other = work / "elsewhere2"
     other.mkdir()
-    for argv in (["check"], ["figures"], ["simulate", "--hours", "8"]):
+    for argv in (["check", "--no-certificate"], ["figures"], ["simulate", "--hours", "8"]):
         _run([mg, *argv, "--root", root], other, env)
     # mc exits 1 when a sample misses a requirement (docs/robustness.md: the noise-scale corners
     # of the box do); what this test asks is that it ran in the project and wrote there

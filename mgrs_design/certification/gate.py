@@ -469,6 +469,7 @@ def check_design_set(root: Path, mission, loops, *, rebuild: Callable | None = N
                   for loop, e in report["loops"].items() if e["verdict"] != "pass"]
         n_ok = sum(e["verdict"] == "pass" for e in report["loops"].values())
         summary = (f"{n_ok} of {len(loops)} designs pass every check"
+                   + ("" if certificates else " (mu certificates not checked)")
                    + (", and the rebuild" if report.get("rebuild") == "pass" else ""))
         return SetCheck(status, report, failed + report["failures"], summary)
 

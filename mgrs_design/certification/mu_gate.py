@@ -184,7 +184,7 @@ def certificate_check(designs_dir, loop: str, manifest: dict | None, *,
     if not stale and not shown:
         fails.append(f"{path}: {RP_GATE}: the verified certificate bounds mu_RP by {level:.4g} "
                      "over the whole mission box at the specified noise levels, not below 1 "
-                     f"(robust performance not certified); retune weights/{loop}.toml, run "
-                     f"mgrs-design design {loop} and {fix.split(' (')[0]}")
+                     f"(robust performance not certified); retune weights/{loop}.toml, then "
+                     f"run mgrs-design design {loop} and mgrs-design certify {loop}")
     return CertificateCheck(loop, path, verdict, shown, shown, level, v.frequencies, seconds,
                             fails)
