@@ -55,7 +55,8 @@ def fresh_process_output(code: str, *, hash_seed: str = "12345") -> str:
 
 
 def copy_project(dest: Path) -> Path:
-    """``weights/`` and the committed design set (JSON, headers, manifest) copied to ``dest``."""
+    """``weights/`` and the committed design set (JSON, headers, the certificates present,
+    manifest) copied to ``dest``."""
     import shutil
 
     from mgrs_design.artifact.outputset import MANIFEST_NAME
@@ -63,8 +64,9 @@ def copy_project(dest: Path) -> Path:
     shutil.copytree(ROOT / "weights", dest / "weights")
     (dest / "designs").mkdir()
     for loop in ("drag_free", "pitch", "roll_yaw"):
-        for ext in (".json", ".h"):
-            shutil.copy2(ROOT / "designs" / f"{loop}{ext}", dest / "designs")
+        for ext in (".json", ".h", ".certificate.npz"):
+            if ext == ".json" or ext == ".h" or (ROOT / "designs" / f"{loop}{ext}").is_file():
+                shutil.copy2(ROOT / "designs" / f"{loop}{ext}", dest / "designs")
     shutil.copy2(ROOT / "designs" / MANIFEST_NAME, dest / "designs")
     return dest
 
