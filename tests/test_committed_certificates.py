@@ -216,3 +216,14 @@ def test_certify_again_keeps_the_byte_identical_certificate(root, capsys):
     assert main(["certify", "pitch", "--root", str(root)]) == 0
     assert f"kept {d / CERT}" in capsys.readouterr().out
     assert {p.name: p.read_bytes() for p in d.iterdir()} == before
+
+
+def test_certify_without_designs_is_one_line_and_writes_nothing(tmp_path, capsys):
+    from helpers import ROOT, one_error_line
+
+    shutil.copytree(ROOT / "weights", tmp_path / "weights")
+    (tmp_path / "designs").mkdir()
+    line = one_error_line(capsys, "certify", "all", "--root", tmp_path)
+    assert line == (f"mgrs-design certify: error: {tmp_path / 'designs'}: no designs yet: run "
+                    "mgrs-design design all")
+    assert list((tmp_path / "designs").iterdir()) == []

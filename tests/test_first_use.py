@@ -159,9 +159,9 @@ def test_mc_json_carries_the_same_verdict_and_the_line_goes_to_stderr(root, caps
 
 def test_check_ends_with_its_verdict_and_a_missing_design_fails_it(root, capsys):
     assert main(["check", "--no-certificate", "--root", str(root)]) == 0
-    assert _last_line(capsys.readouterr().out) == \
+    assert _last_line(capsys.readouterr().out) == (
         f"PASS check: 3 of 3 designs pass every check (mu certificates not checked); open "
-        f"{root / 'designs'}"
+        f"{root / 'designs'}")
     (root / "designs" / "roll_yaw.json").unlink()
     assert main(["check", "--no-certificate", "--root", str(root)]) == 1
     line = _last_line(capsys.readouterr().out)
