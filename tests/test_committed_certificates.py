@@ -227,3 +227,15 @@ def test_certify_without_designs_is_one_line_and_writes_nothing(tmp_path, capsys
     assert line == (f"mgrs-design certify: error: {tmp_path / 'designs'}: no designs yet: run "
                     "mgrs-design design all")
     assert list((tmp_path / "designs").iterdir()) == []
+
+
+def test_certify_never_replaces_a_file_the_set_does_not_list(root, capsys):
+    from helpers import one_error_line
+
+    stray = root / "designs" / "drag_free.certificate.npz"
+    stray.write_bytes(b"mine")
+    line = one_error_line(capsys, "certify", "drag_free", "--root", root)
+    assert line.startswith(f"mgrs-design certify: error: {stray}: expected no file or the "
+                           "certificate listed in SHA256SUMS, found a file the set does not "
+                           "list")
+    assert stray.read_bytes() == b"mine"

@@ -13,6 +13,9 @@
 * :mod:`.executors`: fixed-size chunks run in-process, on local processes or on Dask;
 * :mod:`.run`: one robustness run of a project (:func:`robustness_run`), its pass/fail rules and
   the certificate;
+* :mod:`.design_certificate`: the committed certificate of each design,
+  ``designs/<loop>.certificate.npz`` (:func:`certify_designs`, what ``mgrs-design certify``
+  runs);
 * the per-loop figure is drawn by :mod:`mgrs_design.plots.robustness`.
 
 Names are imported lazily (:mod:`mgrs_design._lazy`) so that ``import mgrs_design.robust``
@@ -31,4 +34,5 @@ __getattr__, __dir__, __all__ = lazy_exports(__name__, {
     "loop_robustness": ["certify_complex", "robust_gain_complex"],
     "executors": ["map_chunks"],
     "run": ["robustness_run", "RobustnessRun", "LoopRun", "build_loop_mc"],
+    "design_certificate": ["certify_designs"],
 }, globals())

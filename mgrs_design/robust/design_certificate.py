@@ -154,7 +154,8 @@ def certify_designs(root, loops: Iterable[str], *,
     Raises
     ------
     ArtifactError
-        The design set is missing, tampered with or stale (one line; nothing is written), or
+        The design set is missing, tampered with or stale, or ``designs/`` holds a file of a
+        certificate's name that its manifest does not list (one line; nothing is written), or
         ``designs/`` cannot be written.
     InputError
         A bad ``[uncertainty]`` table.
@@ -164,7 +165,8 @@ def certify_designs(root, loops: Iterable[str], *,
     from threadpoolctl import threadpool_limits
 
     from mgrs_design.artifact.designset import load_design_set, set_members
-    from mgrs_design.artifact.outputset import commit_set, load_manifest
+    from mgrs_design.artifact.outputset import MANIFEST_NAME, commit_set, load_manifest
+    from mgrs_design.errors import ArtifactError
     from mgrs_design.artifact.validation import LOOPS as DECLARED
     from mgrs_design.inputs.project import DESIGNS_DIR, MISSION_FILE
     from mgrs_design.robust.uncertainty import load_uncertainty
@@ -179,6 +181,12 @@ def certify_designs(root, loops: Iterable[str], *,
     mission = inputs[loops[0]].mission
     designs = load_design_set(ddir, mission, root, loops=loops)
     listed = load_manifest(ddir)["files"]
+    for loop in loops:              # never replace a file the set does not list
+        path = ddir / certificate_name(loop)
+        if (path.exists() or path.is_symlink()) and path.name not in listed:
+            raise ArtifactError(f"{path}: expected no file or the certificate listed in "
+                                f"{MANIFEST_NAME}, found a file the set does not list (not "
+                                "written by certify); move it away, then run certify again")
     out = []
     with threadpool_limits(limits=1, user_api="blas"):     # the same bytes on every run
         for loop in loops:
