@@ -154,12 +154,20 @@ def test_check_refuses_a_tampered_certificate(root, capsys, edit, reason):
     assert "run mgrs-design certify pitch" in lines[0]
 
 
-def test_check_refuses_a_certificate_changed_after_it_was_written(root, capsys):
+def _gate(root, loop="pitch"):
+    """The certificate gates of ``check`` on one loop (what the command runs per loop)."""
+    from mgrs_design.certification.mu_gate import certificate_check
+
+    d = root / "designs"
+    return certificate_check(d, loop, load_manifest(d)["files"])
+
+
+def test_check_refuses_a_certificate_changed_after_it_was_written(root):
     _mutate(root, _raise_one_d_entry, reseal=False)
-    rc, _, err = _check(capsys, root)
-    assert rc == 1
-    assert any("mu certificate: content digest: expected sha256" in ln
-               for ln in _pitch_lines(err)), err
+    c = _gate(root)
+    assert c.verdict == "refused" and not c.robust_performance
+    assert c.failures[0].startswith(f"{root / 'designs' / CERT}: mu certificate: content "
+                                    "digest: expected sha256 "), c.failures
 
 
 def test_a_redesign_carries_the_certificate_and_check_finds_it_stale(root, capsys):
@@ -197,16 +205,18 @@ def test_the_robust_performance_gate_refuses_a_verified_bound_not_below_one(root
         "pitch and mgrs-design certify pitch"]
 
 
-def test_a_certificate_of_another_loop_is_refused(root, capsys):
+def test_a_certificate_of_another_loop_is_refused(root):
     d = root / "designs"
     shutil.copy2(d / CERT, d / "drag_free.certificate.npz")
     files = {n: (d / n).read_bytes() for n in [*load_manifest(d)["files"],
                                                  "drag_free.certificate.npz"]}
     (d / MANIFEST_NAME).write_text(manifest_text(files))
-    rc, _, err = _check(capsys, root)
-    assert rc == 1
-    assert (f"{d / 'drag_free.certificate.npz'}: mu certificate: expected the certificate of "
-            "loop 'drag_free' (drag_free.json), found loop 'pitch' ('pitch.json')") in err
+    c = _gate(root, "drag_free")
+    assert c.verdict == "stale" and not c.robust_performance
+    assert c.failures == [
+        f"{d / 'drag_free.certificate.npz'}: mu certificate: expected the certificate of loop "
+        "'drag_free' (drag_free.json), found loop 'pitch' ('pitch.json'); run mgrs-design "
+        "certify drag_free (make designs makes every certificate)"]
 
 
 @pytest.mark.slow
