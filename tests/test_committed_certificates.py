@@ -113,6 +113,7 @@ def test_check_reports_the_verified_figures_and_refuses_the_missing_certificates
     c = pitch["certificate"]
     assert c["verdict"] == "verified" and c["robust_performance"] and c["robust_stability"]
     assert 0 < c["peak_mu_rp_upper"] < 1 and c["frequencies"] > 0
+    assert 0 < c["peak_mu_rs_upper"] < 1                  # the robust-stability part
     assert rc == 1
     for loop in ("drag_free", "roll_yaw"):
         e = doc["loops"][loop]
@@ -162,6 +163,27 @@ def _gate(root, loop="pitch"):
     return certificate_check(d, loop, load_manifest(d)["files"])
 
 
+def _lower_one_stability_beta(a):
+    a["rs_beta"][0] *= 0.5
+
+
+def _drop_one_stability_block(a):
+    a["rs_blocks"] = a["rs_blocks"][:-1]
+
+
+@pytest.mark.parametrize("edit, reason", [
+    (_lower_one_stability_beta, "robust-stability part: frequency 0 ("),
+    (_drop_one_stability_block, "robust-stability part: rs_blocks: expected the blocks of M "
+                                "but the last"),
+], ids=["one beta", "one block"])
+def test_the_gate_refuses_a_tampered_robust_stability_part(root, edit, reason):
+    _mutate(root, edit)
+    c = _gate(root)
+    assert c.verdict == "refused" and not c.robust_stability and not c.robust_performance
+    (line,) = c.failures
+    assert "mu certificate: refused by the independent check: " in line and reason in line, line
+
+
 def test_check_refuses_a_certificate_changed_after_it_was_written(root):
     _mutate(root, _raise_one_d_entry, reseal=False)
     c = _gate(root)
@@ -197,6 +219,9 @@ def test_the_robust_performance_gate_refuses_a_verified_bound_not_below_one(root
     c = json.loads(out)["loops"]["pitch"]
     assert rc == 1 and c["certificate"]["verdict"] == "verified"
     assert c["certificate"]["robust_performance"] is False
+    # robust stability is still shown: by the file's own robust-stability part
+    assert c["certificate"]["robust_stability"] is True
+    assert c["certificate"]["peak_mu_rs_upper"] < 1
     assert c["certificate"]["peak_mu_rp_upper"] == pytest.approx(1.5, rel=1e-12)
     assert c["failures"] == [
         f"{root / 'designs' / CERT}: robust performance: the verified certificate bounds mu_RP "

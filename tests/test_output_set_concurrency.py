@@ -177,7 +177,8 @@ def test_check_during_design_commits_reports_no_tampering(project, tmp_path):
     try:
         assert writer.stdout.readline().strip() == "started"
         time.sleep(0.5)                                       # a few commits first
-        check = subprocess.run([sys.executable, "-m", "mgrs_design", "check", "--root", project],
+        check = subprocess.run([sys.executable, "-m", "mgrs_design", "check", "--no-certificate",
+                                "--root", project],
                                capture_output=True, text=True, env=_env(), timeout=300)
     finally:
         stop.write_text("")

@@ -22,6 +22,10 @@ the file's arrays. What is checked, in order (any failure refuses the certificat
    overlap and cover ``[0, inf)`` (the unbounded one needs ``Phi(inf) < 0``);
 6. the level: ``max beta``; ``robust_performance`` when it is below 1.
 
+A file may also carry a robust-stability part (``rs_*`` keys, :func:`stability_part`): the same
+certificate for the Delta block ``M11`` alone, checked by the same steps; its level bounds
+``mu_RS``.
+
 ``[0, inf)`` suffices: the realization is real, so ``M(-jw)`` is the complex conjugate of
 ``M(jw)``, whose mu is the same (conjugation maps the structure onto itself).
 
@@ -40,7 +44,8 @@ import numpy as np
 
 from mgrs_design.errors import InputError
 
-__all__ = ["CertificateVerdict", "verify_certificate", "REQUIRED_KEYS"]
+__all__ = ["CertificateVerdict", "verify_certificate", "verify_arrays", "stability_part",
+           "REQUIRED_KEYS"]
 
 REQUIRED_KEYS = ("A", "B", "C", "D", "blocks", "frequencies_rad_s", "Dscale", "Gscale", "beta",
                  "interval_argument")
@@ -218,7 +223,42 @@ def verify_certificate(path) -> CertificateVerdict:
     -------
     CertificateVerdict
     """
-    z = _load(Path(path))
+    return verify_arrays(_load(Path(path)))
+
+
+def stability_part(z: dict) -> dict | None:
+    """The robust-stability certificate a file may carry beside its robust-performance one.
+
+    Its keys are ``rs_blocks``, ``rs_frequencies_rad_s``, ``rs_Dscale``, ``rs_Gscale`` and
+    ``rs_beta``; its system is the Delta block of ``M``, ``M11 = C1 (jwI - A)^-1 B1 + D11``
+    (``B1`` the first ``r`` columns of ``B``, ``C1`` the first ``r`` rows of ``C``, ``D11`` their
+    block of ``D``, ``r`` the sizes of ``rs_blocks`` summed), and ``rs_blocks`` must be the
+    blocks of ``blocks`` but the last (the performance block). Returns the arrays of that
+    certificate in the keys :func:`verify_arrays` checks (so the same checks apply, and its
+    level bounds ``mu_RS``), ``None`` when the file carries no such part, and a dict holding
+    only ``failure`` (one line) when it is malformed.
+    """
+    keys = ("rs_blocks", "rs_frequencies_rad_s", "rs_Dscale", "rs_Gscale", "rs_beta")
+    if not any(k in z for k in keys):
+        return None
+    missing = [k for k in keys if k not in z]
+    if missing:
+        return {"failure": f"missing key {missing[0]!r} of the robust-stability part"}
+    bl, full = np.asarray(z["rs_blocks"]), np.asarray(z.get("blocks", np.zeros((0, 3))))
+    if (bl.ndim != 2 or full.ndim != 2 or bl.shape[1:] != (3,) or full.shape[0] < 1
+            or bl.shape != (full.shape[0] - 1, 3) or np.any(bl != full[:-1])):
+        return {"failure": "rs_blocks: expected the blocks of M but the last (the Delta "
+                           "structure)"}
+    r = int(bl[:, 1].sum())
+    return {"A": z["A"], "B": np.asarray(z["B"])[:, :r], "C": np.asarray(z["C"])[:r],
+            "D": np.asarray(z["D"])[:r, :r], "blocks": bl,
+            "frequencies_rad_s": z["rs_frequencies_rad_s"], "Dscale": z["rs_Dscale"],
+            "Gscale": z["rs_Gscale"], "beta": z["rs_beta"],
+            "interval_argument": z.get("interval_argument", np.array(0))}
+
+
+def verify_arrays(z: dict) -> CertificateVerdict:
+    """:func:`verify_certificate` on the arrays of a file already read (``{key: array}``)."""
     fails = _shape_failures(z)
     if fails:
         return CertificateVerdict(False, math.inf, False, fails, 0)

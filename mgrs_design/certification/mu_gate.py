@@ -16,10 +16,13 @@ certify``, :mod:`mgrs_design.robust.design_certificate`):
   and Doyle 1993, Theorem 4.3).
 
 What the file shows is reported per loop (:class:`CertificateCheck`): ``robust_performance``
-(the level below 1), ``robust_stability`` (the level below 1 too: the Delta block's rows and
-columns of the inequality are a principal part of it, so the same scalings restricted to them
-bound ``mu_RS`` by the same level; a level of 1 or more shows nothing about stability) and
-``peak_mu_rp_upper`` (the level).
+(the level below 1), ``robust_stability`` and ``peak_mu_rp_upper`` (the level). Robust
+stability is shown by the level below 1 (the Delta block's rows and columns of the inequality
+are a principal part of it, so the same scalings restricted to them bound ``mu_RS`` by the same
+level), or by the file's robust-stability part (the ``rs_*`` keys: the same certificate for the
+Delta block ``M11`` alone, :func:`mgrs_design.artifact.mu_certificate_check.stability_part`,
+verified by the same routine; ``peak_mu_rs_upper`` its level) below 1. A refused
+robust-stability part refuses the file.
 """
 
 from __future__ import annotations
@@ -56,6 +59,8 @@ class CertificateCheck:
         What the verified, current file shows (False otherwise).
     peak_mu_rp_upper : float or None
         The verified level ``max beta`` (None unless verified).
+    peak_mu_rs_upper : float or None
+        The verified level of the file's robust-stability part (None without one).
     frequencies : int
         Listed frequencies of the file.
     seconds : float
@@ -74,20 +79,24 @@ class CertificateCheck:
     frequencies: int = 0
     seconds: float = 0.0
     failures: list = field(default_factory=list)
+    peak_mu_rs_upper: float | None = None
 
     def as_dict(self) -> dict:
         """The JSON report (no timing)."""
         return {"file": str(self.file), "verdict": self.verdict,
                 "robust_stability": self.robust_stability,
                 "robust_performance": self.robust_performance,
-                "peak_mu_rp_upper": self.peak_mu_rp_upper, "frequencies": self.frequencies}
+                "peak_mu_rp_upper": self.peak_mu_rp_upper,
+                "peak_mu_rs_upper": self.peak_mu_rs_upper, "frequencies": self.frequencies}
 
     @property
     def summary(self) -> str:
         """What passed, for the loop's ``ok`` line."""
         if self.verdict != "verified":
             return f"mu certificate {self.verdict}"
-        return (f"mu certificate verified ({self.frequencies} frequencies): mu_RP <= "
+        rs = ("" if self.peak_mu_rs_upper is None
+              else f"mu_RS <= {self.peak_mu_rs_upper:.4g}, ")
+        return (f"mu certificate verified ({self.frequencies} frequencies): {rs}mu_RP <= "
                 f"{self.peak_mu_rp_upper:.4g} over the mission box, robust stability "
                 f"{'shown' if self.robust_stability else 'not shown'}, robust performance "
                 f"{'certified' if self.robust_performance else 'not certified'}")
@@ -108,6 +117,25 @@ def _binding(path: Path) -> dict:
     except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
         raise InputError(str(path), "certificate", "a readable .npz certificate file",
                          f"<{type(exc).__name__}: {exc}>") from None
+
+
+def _stability_level(path: Path) -> tuple[float | None, str | None]:
+    """``(level, None)`` of the file's robust-stability part as the independent verifier finds
+    it, ``(None, None)`` when the file has none, ``(None, why)`` when it is refused."""
+    from mgrs_design.artifact.mu_certificate_check import stability_part, verify_arrays
+
+    with np.load(path, allow_pickle=False) as z:
+        part = stability_part({k: z[k] for k in z.files})
+    if part is None:
+        return None, None
+    if "failure" in part:
+        return None, part["failure"]
+    if np.asarray(part["frequencies_rad_s"]).size == 0:
+        return None, None                  # the maker found no level it could cover
+    v = verify_arrays(part)
+    if not v.valid:
+        return None, "; ".join(v.failures[:3])
+    return float(v.level), None
 
 
 def certificate_check(designs_dir, loop: str, manifest: dict | None, *,
@@ -171,20 +199,23 @@ def certificate_check(designs_dir, loop: str, manifest: dict | None, *,
         stale = True
     t0 = time.perf_counter()
     v = verify_certificate(path)
+    rs_level, rs_fail = _stability_level(path) if v.valid else (None, None)
     seconds = time.perf_counter() - t0
-    if not v.valid:
-        more = f" (and {len(v.failures) - 3} more)" if len(v.failures) > 3 else ""
+    if not v.valid or rs_fail:
+        why = v.failures if not v.valid else [f"robust-stability part: {rs_fail}"]
+        more = f" (and {len(why) - 3} more)" if len(why) > 3 else ""
         fails.append(f"{path}: {MU_GATE}: refused by the independent check: "
-                     f"{'; '.join(v.failures[:3])}{more}; {fix}")
+                     f"{'; '.join(why[:3])}{more}; {fix}")
         return CertificateCheck(loop, path, "refused", frequencies=v.frequencies,
                                 seconds=seconds, failures=fails)
     level = float(v.level)
     shown = bool(math.isfinite(level) and level < 1.0 and not stale)
+    stable = bool(not stale and (shown or (rs_level is not None and rs_level < 1.0)))
     verdict = "stale" if stale else ("refused" if fails else "verified")
     if not stale and not shown:
         fails.append(f"{path}: {RP_GATE}: the verified certificate bounds mu_RP by {level:.4g} "
                      "over the whole mission box at the specified noise levels, not below 1 "
                      f"(robust performance not certified); retune weights/{loop}.toml, then "
                      f"run mgrs-design design {loop} and mgrs-design certify {loop}")
-    return CertificateCheck(loop, path, verdict, shown, shown, level, v.frequencies, seconds,
-                            fails)
+    return CertificateCheck(loop, path, verdict, stable, shown, level, v.frequencies, seconds,
+                            fails, None if stale else rs_level)

@@ -7,7 +7,9 @@ all``) runs. For each loop it reads the verified, current design set
 the design's exported controller (:func:`~.perturbed.closed_loop_lft`) and makes its mixed-mu
 certificate with the maker ``mgrs-design mc`` uses (:func:`~.mu_certificate.mixed_mu_certificate`
 with :func:`~.mu_certificate.noise_at_specification`, the file checked by the independent
-verifier before anything is claimed, :func:`~.run.claimed_certificate`). Each file also holds
+verifier before anything is claimed, :func:`~.run.claimed_certificate`), with a
+robust-stability part for the Delta block alone (:func:`stability_certificate`: the
+robust-performance certificate bounds ``mu_RS`` only by its own level). Each file also holds
 what binds it to its design (:data:`BINDING_KEYS`): the loop, the design file's name and the
 sha256 of its bytes, so that ``check`` refuses a certificate whose design changed since
 (:mod:`mgrs_design.certification.mu_gate`).
@@ -33,7 +35,8 @@ import numpy as np
 
 from mgrs_design.artifact.designset import certificate_members, certificate_name
 
-__all__ = ["BINDING_KEYS", "MODEL", "CertifyResult", "design_certificate", "certify_designs"]
+__all__ = ["BINDING_KEYS", "MODEL", "RS_GRID_POINTS", "RS_LEVEL_STEPS", "CertifyResult",
+           "stability_certificate", "design_certificate", "certify_designs"]
 
 MODEL = "mission"
 """The model of what varies that the committed certificates cover (:data:`~.uncertainty.MODELS`)."""
@@ -76,10 +79,13 @@ class CertifyResult:
     def line(self) -> str:
         """One summary line: the verified level, what it certifies, written or kept."""
         s = self.summary
-        lvl = s.get("verified_level")
+        lvl, rs = s.get("verified_level"), s.get("robust_stability_level")
         level = "refused by the independent check" if lvl is None else f"mu_RP <= {lvl:.4g}"
-        state = ("robust performance certified" if s["robust_performance"]
-                 else "robust performance not certified")
+        if rs is not None:
+            level = f"mu_RS <= {rs:.4g}, {level}"
+        state = ("robust stability " + ("shown" if s["robust_stability"] else "not shown")
+                 + ", robust performance "
+                 + ("certified" if s["robust_performance"] else "not certified"))
         return (f"{self.loop}: {level} over the {MODEL} box at the specified noise levels "
                 f"({state}; peak mu_RP {_num(s.get('peak_mu_rp'))}, lower bound "
                 f"{_num(s.get('peak_mu_rp_lower'))}; {s['listed_frequencies']} frequencies); "
@@ -88,6 +94,68 @@ class CertifyResult:
 
 def _num(x) -> str:
     return "n/a" if x is None or not math.isfinite(x) else f"{x:.4g}"
+
+
+RS_GRID_POINTS = 6
+"""Log-spaced frequencies (besides 0) where the robust-stability part starts its scalings; the
+cover adds points where their intervals do not meet (:func:`~.certificate.cover`)."""
+
+RS_LEVEL_STEPS = (1.01, 1.05, 1.2)
+"""Levels tried for the robust-stability part, as factors of the largest bound found at the
+starting frequencies (the first that the intervals cover is kept; bounded attempts)."""
+
+
+def stability_certificate(arrays: dict, *, max_iter: int = 200,
+                          max_points: int = 200) -> dict:
+    """The robust-stability part of a certificate: the Delta block ``M11`` of the certificate's
+    ``M`` (its blocks but the performance one) certified over the whole axis by the same cover
+    (:func:`~.certificate.cover`) at a level near its own peak.
+
+    The robust-performance certificate bounds ``mu_RS`` only by its own level (the Delta rows
+    and columns of its inequality are a principal part of it); a loop whose ``mu_RP`` bound is
+    1 or more can still be robustly stable, and this part shows it. Starting scalings: the D-G
+    descent (:func:`~.mu_descent.mixed_mu_descent`) at 0 and :data:`RS_GRID_POINTS`
+    frequencies over the closed loop's poles; the level is the largest of those bounds times
+    the first factor of :data:`RS_LEVEL_STEPS` that the cover reaches (below 1 when possible).
+
+    Returns
+    -------
+    dict
+        ``rs_blocks``, ``rs_frequencies_rad_s``, ``rs_Dscale``, ``rs_Gscale``, ``rs_beta``
+        (empty frequency arrays when no level was covered), the keys
+        :func:`mgrs_design.artifact.mu_certificate_check.stability_part` reads.
+    """
+    from mgrs_design.linsys import frequency_grid_rad_s
+    from mgrs_design.robust.certificate import cover
+    from mgrs_design.robust.mixed_mu import Structure
+    from mgrs_design.robust.mu_descent import mixed_mu_descent
+    from mgrs_design.robust.mu_sweep import Realization
+
+    bl = np.asarray(arrays["blocks"])[:-1]
+    r = int(bl[:, 1].sum())
+    st = Structure(tuple(int(k) for k in bl[:, 0]), tuple(int(n) for n in bl[:, 1]))
+    A = np.asarray(arrays["A"], dtype=float)
+    real = Realization(A, arrays["B"][:, :r], arrays["C"][:r], arrays["D"][:r, :r], st, st,
+                       np.asarray(arrays["parameter_index"]), r, 0, 0)
+    empty = {"rs_blocks": st.as_array(), "rs_frequencies_rad_s": np.zeros(0),
+             "rs_Dscale": np.zeros((0, r, r), dtype=complex),
+             "rs_Gscale": np.zeros((0, r, r), dtype=complex), "rs_beta": np.zeros(0)}
+    if r == 0:
+        return empty
+    pts, peak = [], 0.0
+    for w in np.unique(np.concatenate([[0.0], frequency_grid_rad_s(A, RS_GRID_POINTS)])):
+        b = mixed_mu_descent(real.at(w), st, max_iter=max_iter)
+        pts.append((float(w), b.D, b.G))
+        peak = max(peak, float(b.upper))
+    for factor in RS_LEVEL_STEPS:
+        level = peak * factor
+        if peak < 1.0 <= level:
+            level = 0.5 * (peak + 1.0)     # keep the decision: below 1 if it can be
+        cov = cover(real, pts, level, max_points=max_points, max_iter=max_iter)
+        if cov.covered:
+            return {**empty, "rs_frequencies_rad_s": cov.w, "rs_Dscale": cov.D,
+                    "rs_Gscale": cov.G, "rs_beta": cov.beta}
+    return empty
 
 
 def design_certificate(loop: str, mission, uncertainty, weights, design, design_sha256: str,
@@ -124,14 +192,35 @@ def design_certificate(loop: str, mission, uncertainty, weights, design, design_
     cert = mixed_mu_certificate(closed, loop=loop, fixed=noise_at_specification(space))
     binding = {"loop": loop, "design_file": f"{loop}.json", "design_sha256": design_sha256,
                "model": MODEL, "noise_levels": "specification"}
-    cert = dataclasses.replace(cert, arrays={**cert.arrays,
+    rs = stability_certificate(cert.arrays)
+    cert = dataclasses.replace(cert, arrays={**cert.arrays, **rs,
                                              **{k: np.array(v) for k, v in binding.items()}})
     summary, data = claimed_certificate(cert, None if path is None else path.parent)
+    rs_level = _stability_level(data)
+    summary["robust_stability_level"] = rs_level
+    rp_level = summary.get("verified_level")
+    summary["robust_stability"] = bool((rp_level is not None and rp_level < 1.0)
+                                       or (rs_level is not None and rs_level < 1.0))
     if path is not None:
         summary["file"] = str(path)
     summary["design_sha256"] = design_sha256
     summary["fixed_at_specification"] = sorted(noise_at_specification(space))
     return summary, data
+
+
+def _stability_level(data: bytes) -> float | None:
+    """The level of the file's robust-stability part as the independent verifier finds it
+    (None: absent or refused)."""
+    import io
+
+    from mgrs_design.artifact.mu_certificate_check import stability_part, verify_arrays
+
+    with np.load(io.BytesIO(data), allow_pickle=False) as z:
+        part = stability_part({k: z[k] for k in z.files})
+    if part is None or "failure" in part:
+        return None
+    v = verify_arrays(part)
+    return float(v.level) if v.valid else None
 
 
 def certify_designs(root, loops: Iterable[str], *,
