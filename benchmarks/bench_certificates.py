@@ -86,7 +86,8 @@ def main() -> None:
             with np.load(ddir / f"{loop}.certificate.npz") as z:
                 n = z["A"].shape[0]
             t_eig = _eig_anchor(n)
-            line = (f"{loop}: {c.verdict}, mu_RP <= {c.peak_mu_rp_upper:.4g}, "
+            rs = "n/a" if c.peak_mu_rs_upper is None else f"{c.peak_mu_rs_upper:.4g}"
+            line = (f"{loop}: {c.verdict}, mu_RS <= {rs}, mu_RP <= {c.peak_mu_rp_upper:.4g}, "
                     f"{c.frequencies} frequencies, {n} states; check's certificate gates "
                     f"{t_gate:.3f} s (goal 10 s) = {t_gate / t_eig:.0f} x one eig of a "
                     f"{2 * n} x {2 * n} complex matrix ({t_eig * 1e3:.2f} ms)")

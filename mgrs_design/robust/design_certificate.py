@@ -196,7 +196,10 @@ def design_certificate(loop: str, mission, uncertainty, weights, design, design_
     cert = dataclasses.replace(cert, arrays={**cert.arrays, **rs,
                                              **{k: np.array(v) for k, v in binding.items()}})
     summary, data = claimed_certificate(cert, None if path is None else path.parent)
-    rs_level = _stability_level(data)
+    rs_level, refused = _stability_level(data)
+    if refused:                 # check would refuse the file: claim nothing of it
+        summary.update(verified=False, robust_performance=False, verified_level=None)
+        summary["verification_failures"] = [f"robust-stability part: {refused}"]
     summary["robust_stability_level"] = rs_level
     rp_level = summary.get("verified_level")
     summary["robust_stability"] = bool((rp_level is not None and rp_level < 1.0)
@@ -208,19 +211,23 @@ def design_certificate(loop: str, mission, uncertainty, weights, design, design_
     return summary, data
 
 
-def _stability_level(data: bytes) -> float | None:
-    """The level of the file's robust-stability part as the independent verifier finds it
-    (None: absent or refused)."""
+def _stability_level(data: bytes) -> tuple[float | None, str | None]:
+    """``(level, None)`` of the file's robust-stability part as the independent verifier finds
+    it, ``(None, None)`` when it holds no covered part, ``(None, why)`` when it is refused."""
     import io
 
     from mgrs_design.artifact.mu_certificate_check import stability_part, verify_arrays
 
     with np.load(io.BytesIO(data), allow_pickle=False) as z:
         part = stability_part({k: z[k] for k in z.files})
-    if part is None or "failure" in part:
-        return None
+    if part is None:
+        return None, None
+    if "failure" in part:
+        return None, part["failure"]
+    if np.asarray(part["frequencies_rad_s"]).size == 0:
+        return None, None
     v = verify_arrays(part)
-    return float(v.level) if v.valid else None
+    return (float(v.level), None) if v.valid else (None, "; ".join(v.failures[:3]))
 
 
 def certify_designs(root, loops: Iterable[str], *,
