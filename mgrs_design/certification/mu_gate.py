@@ -209,13 +209,14 @@ def certificate_check(designs_dir, loop: str, manifest: dict | None, *,
         return CertificateCheck(loop, path, "refused", frequencies=v.frequencies,
                                 seconds=seconds, failures=fails)
     level = float(v.level)
-    shown = bool(math.isfinite(level) and level < 1.0 and not stale)
-    stable = bool(not stale and (shown or (rs_level is not None and rs_level < 1.0)))
+    trusted = not fails                     # listed, current and bound to this design
+    shown = bool(trusted and math.isfinite(level) and level < 1.0)
+    stable = bool(trusted and (shown or (rs_level is not None and rs_level < 1.0)))
     verdict = "stale" if stale else ("refused" if fails else "verified")
-    if not stale and not shown:
+    if trusted and not shown:
         fails.append(f"{path}: {RP_GATE}: the verified certificate bounds mu_RP by {level:.4g} "
                      "over the whole mission box at the specified noise levels, not below 1 "
                      f"(robust performance not certified); retune weights/{loop}.toml, then "
                      f"run mgrs-design design {loop} and mgrs-design certify {loop}")
-    return CertificateCheck(loop, path, verdict, stable, shown, level, v.frequencies, seconds,
-                            fails, None if stale else rs_level)
+    return CertificateCheck(loop, path, verdict, stable, shown, level if trusted else None,
+                            v.frequencies, seconds, fails, rs_level if trusted else None)
