@@ -245,6 +245,20 @@ def test_a_certificate_of_another_loop_is_refused(root):
 
 
 @pytest.mark.slow
+def test_certify_in_a_fresh_process_makes_the_same_bytes(certified, tmp_path):
+    from helpers import fresh_process_output
+
+    dst = tmp_path / "p"
+    shutil.copytree(certified[0], dst)
+    (dst / "designs" / CERT).unlink()           # made again, from nothing
+    code = ("import hashlib; from mgrs_design.robust.design_certificate import "
+            f"certify_designs; (r,) = certify_designs({str(dst)!r}, ['pitch']); "
+            "print(hashlib.sha256(r.data).hexdigest())")
+    want = hashlib.sha256((certified[0] / "designs" / CERT).read_bytes()).hexdigest()
+    assert fresh_process_output(code, hash_seed="4242") == want
+
+
+@pytest.mark.slow
 def test_certify_again_keeps_the_byte_identical_certificate(root, capsys):
     d = root / "designs"
     before = {p.name: p.read_bytes() for p in d.iterdir()}
