@@ -196,8 +196,9 @@ def test_a_redesign_carries_the_certificate_and_check_finds_it_stale(root, capsy
     edit_pitch_weight(root)
     old = (root / "designs" / CERT).read_bytes()
     assert main(["design", "pitch", "--root", str(root)]) == 0
-    capsys.readouterr()
     d = root / "designs"
+    assert (f"  {d / CERT} certifies the previous design: run mgrs-design certify pitch"
+            in capsys.readouterr().out)
     assert (d / CERT).read_bytes() == old                         # carried, still listed
     assert CERT in load_manifest(d)["files"]
     rc, _, err = _check(capsys, root)

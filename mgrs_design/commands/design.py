@@ -161,4 +161,8 @@ def run(args) -> int:
     for w in writes:        # on stderr with --json: stdout is the one JSON object
         print(f"  {'wrote' if w.written else 'kept'} {w.json_path} and {w.header_path}: "
               f"{w.reason}", file=sys.stderr if as_json else sys.stdout)
+        cert = ddir / f"{w.loop}.certificate.npz"
+        if w.written and cert.is_file():     # carried: it certifies the design replaced
+            print(f"  {cert} certifies the previous design: run mgrs-design certify "
+                  f"{w.loop}", file=sys.stderr if as_json else sys.stdout)
     return finish("")
