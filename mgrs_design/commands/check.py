@@ -39,7 +39,7 @@ from the bytes on disk (each file read once), then, independently of the numbers
   re-verified from the file alone by the independent verifier (numpy eigenvalues only); and
   "robust performance", the verified bound of mu_RP over the whole mission box below 1. Each
   loop's line (and ``certificate`` in ``--json``) reports robust stability, robust performance
-  and the verified peak mu_RP upper bound.
+  and the verified peak mu_RP (and, from the file's robust-stability part, mu_RS) upper bound.
 
 The certification itself is :mod:`mgrs_design.certification.gate` (:func:`~mgrs_design.certification.gate.check_design_set`
 over the set, :func:`~mgrs_design.certification.gate.check_design` per loop, the same gate ``design`` runs
@@ -58,8 +58,8 @@ The project folder is ``--root`` or else the nearest parent of the current direc
 ``designs``, ``loops`` (per loop its ``file``, ``verdict`` ``pass``/``fail``/``missing``/
 ``unreadable``, its ``failures``, its ``certificate`` (``file``, ``verdict``
 ``verified``/``missing``/``stale``/``refused``, ``robust_stability``, ``robust_performance``,
-``peak_mu_rp_upper``, ``frequencies``) and, when it passes, its ``summary``; ``error`` when
-unreadable), the set's own ``failures`` (content digests) and, with ``--rebuild``, ``rebuild``.
+``peak_mu_rp_upper``, ``peak_mu_rs_upper``, ``frequencies``) and, when it passes, its
+``summary``; ``error`` when unreadable), the set's own ``failures`` (content digests) and, with ``--rebuild``, ``rebuild``.
 The ``ok`` and ``FAIL`` lines go to stderr.
 
 Exit status: 0 all pass, 1 a check failed, 2 a design file is corrupt (unreadable or invalid).
@@ -96,8 +96,8 @@ def register(subparsers) -> None:
                               "discrete loop, the C header, every stability margin against "
                               "the mission's [margins], and each design's mixed-mu certificate "
                               "(designs/<loop>.certificate.npz, re-verified from the file; "
-                              "robust performance over the mission box). Exit 0 all pass, 1 a check failed, 2 a "
-                              "design file is corrupt.")
+                              "robust performance over the mission box). Exit 0 all pass, 1 a "
+                              "check failed, 2 a design file is corrupt.")
     add_root_option(p)
     p.add_argument("--gamma-rtol", type=relative_tolerance, default=None,
                    help="relative agreement of stored and recomputed norms (default "
