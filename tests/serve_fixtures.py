@@ -11,13 +11,14 @@ from helpers import ROOT
 
 
 def init_project(dest: Path) -> Path:
-    """``mgrs-design init dest`` plus the committed ``designs/`` set; returns ``dest``."""
+    """``mgrs-design init dest`` plus the committed ``designs/`` set (certificates included);
+    returns ``dest``."""
     from mgrs_design.artifact.outputset import MANIFEST_NAME
     from mgrs_design.cli import main
 
     assert main(["init", str(dest)]) == 0
     for loop in ("drag_free", "pitch", "roll_yaw"):
-        for ext in (".json", ".h"):
+        for ext in (".json", ".h", ".certificate.npz"):
             shutil.copy2(ROOT / "designs" / f"{loop}{ext}", dest / "designs")
     shutil.copy2(ROOT / "designs" / MANIFEST_NAME, dest / "designs")
     return dest

@@ -313,7 +313,7 @@ def _version(client, loop="pitch"):
                 if lp["loop"] == loop)["version"]
 
 
-def test_save_writes_the_weights_and_the_set_and_check_passes(fresh):
+def test_save_writes_the_weights_and_the_set_and_check_asks_for_the_new_certificate(fresh):
     import mgrs_design as mg
     from mgrs_design.cli import main
 
@@ -322,8 +322,12 @@ def test_save_writes_the_weights_and_the_set_and_check_passes(fresh):
                     json={"weights": PITCH_CORNER, "version": _version(client)})
     assert r.status_code == 200, r.json()
     out = r.json()
-    assert out["saved"] and out["check"]["passed"], out
-    assert out["check"]["loops"]["pitch"]["verdict"] == "pass"
+    assert out["saved"] and not out["check"]["passed"], out
+    pitch = out["check"]["loops"]["pitch"]
+    assert pitch["verdict"] == "fail" and pitch["certificate"]["verdict"] == "stale"
+    assert pitch["failures"] and all("mgrs-design certify pitch" in f
+                                     for f in pitch["failures"])
+    assert out["check"]["loops"]["roll_yaw"]["verdict"] == "pass"
     text = (root / "weights" / "pitch.toml").read_text()
     assert "zeros_hz = [0.02, 0.02]" in text
     assert out["version"] == _version(client) != ""
@@ -331,6 +335,7 @@ def test_save_writes_the_weights_and_the_set_and_check_passes(fresh):
     doc = json.loads((root / "designs" / "pitch.json").read_text())
     assert doc["gamma"] == pytest.approx(proj.design("pitch").gamma, rel=1e-9)
     assert main(["check", "--no-certificate", "--root", str(root)]) == 0         # the command agrees
+    assert main(["check", "--root", str(root)]) == 1
 
 
 def test_save_refuses_a_set_that_fails_checks_gate_and_writes_nothing(fresh):

@@ -319,11 +319,13 @@ def gate_failures(doc: dict, mission) -> list[str]:
 
 
 def check_verdict(root: Path, mission) -> dict:
-    """``mgrs-design check`` on the project's design set: every declared loop's verdict."""
+    """``mgrs-design check`` on the project's design set: every declared loop's verdict, its
+    mu certificate gates included (``certificate`` per loop)."""
     from mgrs_design.artifact import LOOPS
     from mgrs_design.artifact.outputset import load_manifest
     from mgrs_design.artifact.setread import reading
     from mgrs_design.certification.gate import check_design
+    from mgrs_design.certification.mu_gate import certificate_check
     from mgrs_design.synthesis.design import DESIGNS_DIR
     from mgrs_design.errors import ArtifactError
 
@@ -346,8 +348,14 @@ def check_verdict(root: Path, mission) -> dict:
             except ArtifactError as exc:
                 out["loops"][loop] = {"verdict": "unreadable", "failures": [str(exc)]}
                 continue
-            out["loops"][loop] = ({"verdict": "pass", "summary": summary, "failures": []}
-                                  if not fails else {"verdict": "fail", "failures": fails})
+            # the certificate gates of the command (a saved design leaves its certificate
+            # stale until `mgrs-design certify LOOP`: the page says so, as check does)
+            cert = certificate_check(ddir, loop, manifest)
+            fails = list(fails) + list(cert.failures)
+            out["loops"][loop] = ({"verdict": "pass", "summary": summary, "failures": [],
+                                   "certificate": cert.as_dict()}
+                                  if not fails else {"verdict": "fail", "failures": fails,
+                                                     "certificate": cert.as_dict()})
     out["passed"] = not out["failures"] and all(e["verdict"] == "pass"
                                                 for e in out["loops"].values())
     return out
