@@ -148,6 +148,33 @@ def test_monte_carlo_figure_of_a_model_without_margin_requirements_draws_no_marg
     assert all("no requirement in this model" in ax.get_xlabel() for ax in fig.axes[2:4])
 
 
+def test_monte_carlo_figure_draws_the_certificate_over_frequency_against_one(rng):
+    """With a mixed-mu certificate the figure adds its bounds over frequency: the upper bounds of
+    mu_RS and mu_RP, the complex bound, the lower bounds, and the line 1 of the main-loop
+    theorem (a requirement line the review counts)."""
+    from mgrs_design.plots.robustness import loop_figure_of
+    from mgrs_design.robust.loop_mc import Requirements
+
+    n = 100
+    metrics = {k: rng.uniform(0.5, 0.9, n) for k in ("hinf", "in_band_index", "disk_alpha",
+                                                       "delay_margin_s")}
+    f = [0.0, 1e-4, 1e-3, 1e-2, 1e-1]
+    over = {"frequency_hz": f, "mu_rs_upper": [0.3, 0.5, 0.7, 0.9, 0.4],
+            "mu_rp_upper": [0.5, 0.6, 0.8, 0.95, 0.7], "mu_rp_complex": [0.9, 1.4, 2.0, 6.0, 1.1],
+            "mu_rp_lower": [{"frequency_hz": 1e-2, "mu_rp_lower": 0.94, "mu_rp_upper": 0.95,
+                             "gap": 0.95 / 0.94}]}
+    fig = loop_figure_of(metrics, requirements=Requirements(1.0, 0.5, 1.0), loop="roll_yaw",
+                         certificate={"mu_over_frequency": over})
+    assert review(fig, expected_requirements=5) == []
+    mu = fig.axes[-1]
+    assert mu.get_xscale() == "log" and mu.get_ylim()[1] == pytest.approx(3.0)
+    labels = [t.get_text() for t in mu.get_legend().get_texts()]
+    assert any("upper bound of mu_RP" in t for t in labels)
+    assert any("lower bound of mu_RP" in t for t in labels)
+    assert any("main-loop theorem" in t for t in labels)
+    assert len(mu.lines) == 5
+
+
 # -- the validation run -----------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def requirements():

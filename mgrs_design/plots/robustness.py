@@ -52,10 +52,51 @@ def _panel(ax, values, label: str, limit: float | None, limit_label: str, color,
     ax.grid(True, alpha=0.3)
 
 
-def loop_figure_of(metrics, *, requirements, title: str = "", loop: str | None = None):
-    """The four histograms of one loop's Monte Carlo as a Figure (:func:`loop_figure`)."""
-    fig = new_figure(11.0, 8.4)
-    axs = fig.subplots(2, 2)
+def _mu_panel(ax, over: dict) -> None:
+    """The certificate's bounds over frequency: mixed-mu upper bounds of mu_RS and mu_RP, the
+    complex-mu bound of mu_RP, the certified lower bounds of mu_RP, and the level 1."""
+    f = np.asarray(over["frequency_hz"], dtype=float)
+    pos = f > 0
+    fmin = float(f[pos].min()) if np.any(pos) else 1e-6
+    x = np.where(pos, f, fmin / 3.0)                 # w = 0 drawn just left of the grid
+    ax.semilogx(x, over["mu_rp_complex"], color=PALETTE[3 % len(PALETTE)], lw=1.0, ls=":",
+                label="complex-mu bound of mu_RP (repeated reals as independent complex)")
+    ax.semilogx(x, over["mu_rs_upper"], color=PALETTE[2], lw=2.4, ls="--",
+                label="mixed-mu upper bound of mu_RS")
+    ax.semilogx(x, over["mu_rp_upper"], color=PALETTE[0], lw=1.4, marker=".",
+                label="mixed-mu D-G upper bound of mu_RP (Fan, Tits and Doyle)")
+    low = over.get("mu_rp_lower") or []
+    if low:
+        ax.semilogx([max(p["frequency_hz"], fmin / 3.0) for p in low],
+                    [p["mu_rp_lower"] for p in low], ls="none", marker="v", ms=7,
+                    color=PALETTE[1], label="certified lower bound of mu_RP (a point of the box)")
+    ax.axhline(1.0, color="k", ls="--", lw=1.2, gid=REQUIREMENT_GID,
+               label="1: below it, eq. (23) holds over the whole box (main-loop theorem)")
+    top = max(1.2, 1.05 * max(over["mu_rp_upper"] + over["mu_rs_upper"]))
+    top = max(top, min(1.05 * max(over["mu_rp_complex"]), 3.0))     # a loose bound is cut at 3
+    ax.set_ylim(0.0, top)
+    ax.set_xlabel("frequency [Hz] (w = 0 drawn at the left edge)")
+    ax.set_ylabel("mu bound [-]")
+    ax.set_title("certificate over frequency (noise at the specified levels)", fontsize=9)
+    ax.grid(True, which="both", alpha=0.3)
+    legend_outside(ax, where="below", fontsize=8)
+
+
+def loop_figure_of(metrics, *, requirements, title: str = "", loop: str | None = None,
+                   certificate: dict | None = None):
+    """The four histograms of one loop's Monte Carlo as a Figure (:func:`loop_figure`), and
+    below them the certificate's bounds over frequency when ``certificate`` (the summary's
+    ``certificate``) holds ``mu_over_frequency``."""
+    over = (certificate or {}).get("mu_over_frequency")
+    if over:
+        fig = new_figure(11.0, 13.0)
+        mosaic = fig.subplot_mosaic([["a", "b"], ["c", "d"], ["mu", "mu"]],
+                                    height_ratios=[1.0, 1.0, 1.1])
+        axs = np.array([[mosaic["a"], mosaic["b"]], [mosaic["c"], mosaic["d"]]])
+        _mu_panel(mosaic["mu"], over)
+    else:
+        fig = new_figure(11.0, 8.4)
+        axs = fig.subplots(2, 2)
     eq = "eq. (23)" if loop in (None, "drag_free") else "eq. (23), its attitude analogue"
     delay = requirements.delay_margin_min_s
     _panel(axs[0, 0], metrics["hinf"], "certified ||N||inf [-]", requirements.hinf_max,
@@ -77,10 +118,11 @@ def loop_figure_of(metrics, *, requirements, title: str = "", loop: str | None =
 
 
 def loop_figure(path: str | Path, metrics, *, requirements, title: str = "",
-                loop: str | None = None) -> Path:
+                loop: str | None = None, certificate: dict | None = None) -> Path:
     """Four histograms of one loop's Monte Carlo: certified ``||N||inf``, in-band index, disk
     margin alpha and delay margin, each against its requirement line (labelled with its value
     and source; the in-band index, reported and not gated, against 1). Plain tick labels (no
-    offset, no scientific multiplier), so a tiny spread reads as the values themselves."""
-    return write_png(loop_figure_of(metrics, requirements=requirements, title=title, loop=loop),
-                     path)
+    offset, no scientific multiplier), so a tiny spread reads as the values themselves. With a
+    mixed-mu ``certificate``, a fifth panel: its bounds over frequency."""
+    return write_png(loop_figure_of(metrics, requirements=requirements, title=title, loop=loop,
+                                    certificate=certificate), path)

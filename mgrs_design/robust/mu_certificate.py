@@ -71,6 +71,7 @@ class MuCertificate:
     mu_rp_complex: np.ndarray = field(repr=False)
     arrays: dict = field(repr=False)
     limiting_parameters: tuple = ()
+    lower_bounds_at: tuple = ()
 
     @property
     def gap_rp(self) -> float:
@@ -92,7 +93,25 @@ class MuCertificate:
                 "max_box_scale_rs": num(self.max_box_scale_rs),
                 "max_box_scale_rp": num(self.max_box_scale_rp), "channels": self.channels,
                 "listed_frequencies": int(self.arrays["frequencies_rad_s"].size),
-                "limiting_parameters": [p.as_dict() for p in self.limiting_parameters]}
+                "limiting_parameters": [p.as_dict() for p in self.limiting_parameters],
+                "mu_over_frequency": self.over_frequency()}
+
+    def over_frequency(self) -> dict:
+        """The bounds over the analysed frequencies (ascending): the D-G upper bounds of mu_RS
+        and mu_RP, the complex-mu bound of mu_RP (diagonal D, each repeated real scalar as
+        independent complex scalars), and the certified lower bounds of mu_RP where they were
+        computed (the three frequencies of the largest upper bounds), each with its gap."""
+        order = np.argsort(self.frequencies_rad_s)
+        hz = self.frequencies_rad_s[order] / (2 * math.pi)
+        upper = dict(zip(self.frequencies_rad_s.tolist(), self.mu_rp.tolist()))
+        return {"frequency_hz": [float(f) for f in hz],
+                "mu_rs_upper": [float(x) for x in self.mu_rs[order]],
+                "mu_rp_upper": [float(x) for x in self.mu_rp[order]],
+                "mu_rp_complex": [float(x) for x in self.mu_rp_complex[order]],
+                "mu_rp_lower": [{"frequency_hz": w / (2 * math.pi), "mu_rp_lower": lo,
+                                 "mu_rp_upper": float(upper[w]),
+                                 "gap": float(upper[w] / lo) if lo > 0 else None}
+                                for w, lo in self.lower_bounds_at]}
 
     def to_bytes(self) -> bytes:
         """The certificate file's bytes (``certificate.npz``; byte-identical for equal data)."""
@@ -227,11 +246,13 @@ def mixed_mu_certificate(closed, *, loop: str = "", fixed: dict | None = None,
     # lower bounds: RP at the three highest frequencies, RS at w = 0 (M real there)
     lower_rp = 0.0
     r = real.n_delta
+    lower_at = []
     for i in np.argsort(-mu_rp)[:3]:
         M = real.at(ws[i])
         lb = rp_lower(M[:, :r + real.n_exogenous][:r + real.n_performance], r, real.index,
                       n_params=len(names))
         lower_rp = max(lower_rp, lb.value)
+        lower_at.append((float(ws[i]), float(lb.value)))
     lower_rs = 0.0
     if r:
         M0 = real.at(0.0)
@@ -266,4 +287,5 @@ def mixed_mu_certificate(closed, *, loop: str = "", fixed: dict | None = None,
         bool(nominal and covered and level < 1.0), covered, peak_rs, lower_rs, peak_rp,
         lower_rp, float(ws[ipk]), level,
         (1.0 / peak_rs) if peak_rs > 0 else math.inf, scale_rp, summary,
-        time.perf_counter() - t0, ws, mu_rs, mu_rp, mu_c, arrays, influence)
+        time.perf_counter() - t0, ws, mu_rs, mu_rp, mu_c, arrays, influence,
+        tuple(sorted(lower_at)))

@@ -341,7 +341,8 @@ def robustness_run(project=None, loop="drag_free", *, model: str = "mission",
         any sample is evaluated. ``None`` writes nothing.
     figures : callable, optional
         Draws each loop's figure into its output set, called as ``figures(path, metrics,
-        requirements=..., title=..., loop=...)`` and returning the path written
+        requirements=..., title=..., loop=..., certificate=...)`` (``certificate``: the
+        summary's) and returning the path written
         (``mgrs-design mc`` passes :func:`mgrs_design.plots.robustness.loop_figure`; this
         layer draws nothing itself). None draws none.
     progress : callable, optional
@@ -448,7 +449,8 @@ def robustness_run(project=None, loop="drag_free", *, model: str = "mission",
                     fig = figures(tmp / f"mc_{name}.png", metrics,
                                   requirements=mc.requirements,
                                   title=f"{name} Monte Carlo over {what}: "
-                                        f"{samples} samples, seed {seed}", loop=name)
+                                        f"{samples} samples, seed {seed}", loop=name,
+                                  certificate=summary["certificate"])
                     files[fig.name] = fig.read_bytes()
             commit_set(folder, files, owns=OUTPUT_MEMBERS)
             say(f"{name}: wrote {folder}")
