@@ -34,8 +34,11 @@ def certified(tmp_path_factory):
     """A copy of the committed design set with the pitch certificate made by ``certify``:
     ``(root, exit status, stdout, stderr, the set's files before)``."""
     root = copy_project(tmp_path_factory.mktemp("certified") / "p")
-    for p in (root / "designs").glob("*.certificate.npz"):     # the pitch one is made here
+    d = root / "designs"
+    for p in d.glob("*.certificate.npz"):     # the pitch one is made here; the set resealed
         p.unlink()
+    files = {n: (d / n).read_bytes() for n in load_manifest(d)["files"] if (d / n).is_file()}
+    (d / MANIFEST_NAME).write_text(manifest_text(files))
     before = {p.name: p.read_bytes() for p in (root / "designs").iterdir()}
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):

@@ -123,7 +123,9 @@ def test_an_invalid_value_shows_the_loaders_message_beside_the_field(page, proje
     assert row.locator(".msg").inner_text() == ""
 
 
-def test_save_writes_the_set_and_shows_checks_verdict(page, project):
+def test_save_writes_the_set_and_shows_checks_verdict_with_the_stale_certificate(page, project):
+    """A saved design passes check's gate but leaves its committed mu certificate stale: the
+    page shows check's verdict as the command gives it, with the line that says what to run."""
     from mgrs_design.cli import main
 
     page.click("#tabs button[data-loop=pitch]")
@@ -134,9 +136,13 @@ def test_save_writes_the_set_and_shows_checks_verdict(page, project):
         page.screenshot(path=shot, full_page=False)
     _idle_after(page, lambda: page.click("#save"))
     page.wait_for_selector("#check-verdict", timeout=60_000)
-    assert page.inner_text("#check-verdict") == "check: PASS", page.inner_text("#verdict")
+    assert page.inner_text("#check-verdict") == "check: FAIL", page.inner_text("#verdict")
+    lines = page.inner_text("#check-lines")
+    assert "pitch.certificate.npz: mu certificate: stale" in lines
+    assert "run mgrs-design certify pitch" in lines
     assert "zeros_hz = [0.02, 0.02]" in (project / "weights" / "pitch.toml").read_text()
     assert main(["check", "--no-certificate", "--root", str(project)]) == 0
+    assert main(["check", "--root", str(project)]) == 1
 
 
 def test_the_monte_carlo_button_runs_in_the_background_and_draws_its_histograms(page):
