@@ -87,8 +87,8 @@ docs: venv sim-figures
 	@# build/mc/<loop>/ of versions that drew mc_<loop>.png outside the set's manifest holds a
 	@# file mc may not replace (docs/export.md, "Output folders"): this target starts afresh
 	rm -rf build/mc
-	@# exit 1 is the documented outcome (not every sample meets every requirement); 2 is an error
-	$(BIN)/mgrs-design mc --loop all --samples 10000 --seed 0 --jobs 2 --search --out build/mc || test $$? -eq 1
+	@# every loop meets every requirement and is certified: exit 0 (1 would be a finding, 2 an error)
+	$(BIN)/mgrs-design mc --loop all --samples 10000 --seed 0 --jobs 2 --search --out build/mc
 	cp build/mc/*/mc_*.png docs/figures/
 
 # The validation figures of docs/validation.md, from the current simulator: the 8 h seed-0

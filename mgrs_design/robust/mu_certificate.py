@@ -163,9 +163,10 @@ def realization_error(reduced, reference, deltas, omega) -> float:
     return worst
 
 
-def _box_scale_rp(real, ws, upper_rp, max_iter: int, steps: int = 12) -> float:
+def _box_scale_rp(real, ws, upper_rp, max_iter: int, steps: int = 10) -> float:
     """Largest ``s`` with the mixed bound of ``M diag(s I, I)`` below 1 at the frequencies
-    ``ws`` (bisection; bounds are certified, so ``s`` is a scale certified at those points)."""
+    ``ws`` (bisection on [0, 2] to 2 / 2^steps; bounds are certified, so ``s`` is a scale
+    certified at those points)."""
     r = real.n_delta
     if r == 0:
         return math.inf if upper_rp < 1 else 0.0
@@ -264,7 +265,7 @@ def mixed_mu_certificate(closed, *, loop: str = "", fixed: dict | None = None,
     cov = cover(real, [(p.w, p.D, p.G) for p in pts], level, max_points=max_points,
                 max_iter=max_iter) if nominal else None
     top = [ws[i] for i in np.argsort(-mu_rp)[:3]]
-    scale_rp = _box_scale_rp(real, top, peak_rp, max_iter) if (box_scale and nominal) else math.nan
+    scale_rp = _box_scale_rp(real, top[:2], peak_rp, max_iter) if (box_scale and nominal) else math.nan
     influence = (parameter_influence([real.at(ws[ipk])], real.structure_rp,
                                      real.index, names, max_iter=max_iter)
                  if (box_scale and nominal and r) else ())
