@@ -76,6 +76,7 @@ class _State:
         self.written: list[str] = []
         self.previous: dict[int, object] = {}
         self.holding = False                  # record only: the line is being printed
+        self.raised = False                   # Interrupted raised: the command is unwinding
 
 
 _STATE = _State()
@@ -87,6 +88,7 @@ def reset() -> None:
     _STATE.written = []
     _STATE.depth = 0
     _STATE.holding = False
+    _STATE.raised = False
 
 
 def pending() -> int | None:
@@ -172,6 +174,16 @@ def _must_defer(frame) -> bool:
     return False
 
 
+def _interrupted(signum: int) -> Interrupted:
+    """The exception that ends the command, once: the retry of a deferred signal is cancelled
+    and a later delivery (that retry, a second Ctrl-C) is ignored while the command unwinds, so
+    its clean-up (an output set's staging folder removed) is not itself interrupted."""
+    _STATE.raised = True
+    if _STATE.retry is not None:
+        _STATE.retry.cancel()
+    return Interrupted(signum)
+
+
 def _retry_later(signum: int) -> None:
     if _STATE.retry is not None and _STATE.retry.is_alive():
         return
@@ -248,6 +260,8 @@ def _handler(signum, frame) -> None:
     if _STATE.signum is None:
         _STATE.signum = signum
     signum = _STATE.signum
+    if _STATE.raised and _STATE.active:       # already unwinding: let the clean-up finish
+        return
     if _STATE.depth > 0 or _STATE.holding:    # raised at the end of the deferred section
         return
     if _must_defer(frame):
@@ -255,7 +269,7 @@ def _handler(signum, frame) -> None:
         return
     if not _STATE.active:                 # before main runs, or after it returned
         _exit_now(signum)
-    raise Interrupted(signum)
+    raise _interrupted(signum)
 
 
 @contextmanager
@@ -271,7 +285,7 @@ def deferred():
                 and _handler_installed()):
             signum = _STATE.signum
             if _STATE.active:
-                raise Interrupted(signum)
+                raise _interrupted(signum)
             _exit_now(signum)
 
 
@@ -285,4 +299,4 @@ def _handler_installed() -> bool:
 def raise_if_pending() -> None:
     """Raise :class:`Interrupted` if a signal was received (even one a library swallowed)."""
     if _STATE.signum is not None and _handler_installed():
-        raise Interrupted(_STATE.signum)
+        raise _interrupted(_STATE.signum)

@@ -231,3 +231,26 @@ def test_the_line_names_the_sets_written_before_the_signal():
             "mgrs-design mc: interrupted (SIGTERM); written in full before the signal: /x/pitch")
     finally:
         interrupts.reset()
+
+
+def test_a_signal_while_the_command_unwinds_does_not_interrupt_its_clean_up():
+    """Once the command's Interrupted is raised, a later delivery (the 20 ms retry of a signal
+    deferred in a plotting callback, or a second Ctrl-C) is recorded but not raised again: the
+    clean-up of an output set's staging folder is not split by it."""
+    from mgrs_design import interrupts
+
+    interrupts.install("mc")
+    interrupts.set_active(True, "mc")
+    try:
+        with pytest.raises(interrupts.Interrupted):
+            os.kill(os.getpid(), signal.SIGINT)
+            for _ in range(1000):           # the handler runs between bytecodes
+                pass
+        os.kill(os.getpid(), signal.SIGINT)  # during the clean-up: recorded, not raised
+        for _ in range(1000):
+            pass
+        assert interrupts.pending() == signal.SIGINT
+    finally:
+        interrupts.set_active(False)
+        interrupts.uninstall()
+        interrupts.reset()
