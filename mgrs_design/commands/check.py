@@ -126,7 +126,7 @@ def _run(args) -> int:
     from mgrs_design.certification.gate import (FIGURE_RTOL_DEFAULT, GAMMA_RTOL_DEFAULT,
                                                 MARGIN_RTOL_DEFAULT, NORM_CROSS_RTOL_DEFAULT,
                                                 check_design_set)
-    from mgrs_design.synthesis.design import rebuild_failures
+    from mgrs_design.robust.dk_design import rebuild_failures
     from mgrs_design.inputs.mission import load_mission
     from mgrs_design.commands._verdict import emit, verdict
 

@@ -1,6 +1,7 @@
 """``mgrs-design design {drag-free,pitch,roll-yaw,all} [--root DIR] [--dry-run] [--json]``.
 
-Synthesizes the H-infinity controllers (Sec. 6.2, 6.3), prints gamma and the loop metrics, and
+Synthesizes the controllers (H-infinity, Sec. 6.2, 6.3, or mu-synthesis by D-K iteration when
+the weight file's ``[synthesis] method`` is ``"dk"``), prints gamma and the loop metrics, and
 writes ``designs/<loop>.json`` (schema ``mgrs-design/controller/v1``) and ``designs/<loop>.h``.
 All or nothing: every input file is checked and every design made and validated before the first
 file is written, so a malformed weight file stops the command (one line naming file, table and
@@ -95,6 +96,13 @@ def format_summary(doc: dict) -> str:
     add("in-band index", "in_band_index", _num)
     unit = "m/rtHz" if loop == "drag_free" else "rad/rtHz"
     add("implied ASD in band", "in_band_implied_asd", lambda v: f"{_num(v, 2)} {unit}")
+    dk = m.get("mu_synthesis")
+    if dk:
+        mus = " -> ".join(f"{it['peak_mu']:.4g}" for it in dk["iterations"])
+        state = ("converged" if dk["converged"] else f"NOT converged ({dk['stop_reason']})")
+        parts.append(f"D-K peak mu (complex bound) per iteration {mus}, best iteration "
+                     f"{dk['best_iteration']}, exported controller {dk['exported_peak_mu']:.4g}"
+                     f", {state}")
     return ", ".join(parts)
 
 
@@ -109,7 +117,8 @@ def summary_json(made) -> str:
 
 
 def run(args) -> int:
-    from mgrs_design.synthesis.design import design_loops, gate_failures, write_design_set
+    from mgrs_design.robust.dk_design import design_loops
+    from mgrs_design.synthesis.design import gate_failures, write_design_set
     from mgrs_design.commands._argtypes import project_of
     from mgrs_design.commands._progress import Progress
 

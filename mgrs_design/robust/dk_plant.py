@@ -22,7 +22,8 @@ import scipy.linalg as sla
 from mgrs_design.hinf.dk import DKResult, dk_iteration
 from mgrs_design.hinf.dk_scalings import ScalingBlock
 from mgrs_design.synthesis.generalized_plant import loop_blocks, signal_names
-from mgrs_design.robust.perturbed import lft_system, physical_lft
+from mgrs_design.robust.lft_reduce import reduce_lft
+from mgrs_design.robust.perturbed import ClosedLoopLft, lft_system, physical_lft
 
 __all__ = ["UncertainPlant", "uncertain_generalized_plant", "mu_synthesis", "dk_controller"]
 
@@ -59,7 +60,8 @@ class UncertainPlant:
 
 
 def uncertain_generalized_plant(loop: str, mission, weights, space, *, scale: float = 1.0,
-                                balance: bool = True) -> UncertainPlant:
+                                balance: bool = True, reduce: bool = False,
+                                reduce_rtol: float = 1e-12) -> UncertainPlant:
     """The loop's generalized plant over its box, controller open (module docstring).
 
     Parameters
@@ -73,6 +75,14 @@ def uncertain_generalized_plant(loop: str, mission, weights, space, *, scale: fl
         Box scaling about its centre.
     balance : bool
         Scale the states by powers of two (an exact similarity), as ``closed_loop_lft``.
+    reduce : bool
+        Keep only the structurally reachable and observable Delta channels
+        (:func:`~mgrs_design.robust.lft_reduce.reduce_lft`, with ``[exogenous; u]`` as its
+        inputs and ``[performance; y]`` as its outputs, so that ``F_l(P, K)`` is unchanged for
+        every parameter value and every controller): the repetitions of the mixed-mu
+        certificate's small M-Delta model, and fewer scaling filters for D-K.
+    reduce_rtol : float
+        Its rank tolerance.
     """
     plft = physical_lft(loop, mission, space, scale=scale)
     G = lft_system(plft)
@@ -103,6 +113,11 @@ def uncertain_generalized_plant(loop: str, mission, weights, space, *, scale: fl
     if balance and A.size:
         _, (t, _) = sla.matrix_balance(A, permute=False, separate=True)
         A, B, C = A * t[None, :] / t[:, None], B / t[:, None], C * t[None, :]
+    if reduce and r:
+        full = ClosedLoopLft(A, B, C, D, index, r, len(exo) + len(u), len(perf) + len(y),
+                             plft.coords)
+        red = reduce_lft(full, rtol=reduce_rtol)
+        A, B, C, D, index, r = red.A, red.B, red.C, red.D, np.asarray(red.index), red.n_delta
     blocks = tuple([ScalingBlock("full", 1)] * r
                    + [ScalingBlock("full", len(exo), len(perf))])
     return UncertainPlant(A, B, C, D, len(y), len(u), index, blocks, r, len(exo), len(perf))

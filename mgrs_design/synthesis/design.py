@@ -51,7 +51,6 @@ __all__ = [
 ]
 
 
-
 def weight_file(loop: str) -> Path:
     """``weights/<loop>.toml``, relative to the repository root (either spelling of the loop)."""
     return WEIGHTS_DIR / f"{loop_name(loop, choices=LOOPS)}.toml"
@@ -196,12 +195,11 @@ def synthesize(inputs: DesignInputs, *, hinfsyn: Callable | None = None,
         when the reduced closed loop is unstable or exceeds the allowed increase.
     """
     spec = inputs.weights.synthesis
-    if spec is not None and spec.method != "hinf":
-        # D-K runs from Python (mgrs_design.robust.dk_plant.mu_synthesis); the design command
-        # does not export its controllers, so a weight file asking for it is refused, not ignored
+    if hinfsyn is None and spec is not None and spec.method != "hinf":
+        # the default engine is H-infinity: a D-K weight file is refused here, never ignored
         raise InputError(str(inputs.root / weight_file(inputs.loop)), "[synthesis] method",
-                         '"hinf" (the design command synthesizes H-infinity controllers; '
-                         "mu-synthesis is mgrs_design.robust.dk_plant.mu_synthesis)", spec.method)
+                         '"hinf" with this engine (mu-synthesis: '
+                         "mgrs_design.robust.dk_design.synthesize_loop)", spec.method)
     if hinfsyn is None or hinfnorm is None:
         from mgrs_design import hinf
         hinfsyn = hinfsyn or hinf.hinfsyn
@@ -348,6 +346,7 @@ def _margins_and_index(result: DesignResult, doc: dict) -> dict:
 
 def design_loops(loops: Iterable[str], root: str | Path = ".", *, write: bool = True,
                  progress: Callable[[Iterable], Iterable] | None = None,
+                 synthesizer: Callable | None = None,
                  **synth_options) -> list[tuple[DesignResult, dict, tuple[Path, Path] | None]]:
     """Design several loops, all or nothing.
 
@@ -364,8 +363,12 @@ def design_loops(loops: Iterable[str], root: str | Path = ".", *, write: bool = 
         Write the JSON and header files (``False``: compute and validate only).
     progress : callable, optional
         Wraps the loop iterator (e.g. ``tqdm``); the caller decides whether to show it.
+    synthesizer : callable, optional
+        ``synthesizer(inputs, **synth_options) -> DesignResult`` (default :func:`synthesize`;
+        the weight file's ``[synthesis] method`` dispatch sits in a layer above,
+        :func:`mgrs_design.robust.dk_design.synthesize_loop`).
     **synth_options
-        Passed to :func:`synthesize`.
+        Passed to ``synthesizer``.
 
     Returns
     -------
@@ -387,7 +390,7 @@ def design_loops(loops: Iterable[str], root: str | Path = ".", *, write: bool = 
     # caller or OPENBLAS_NUM_THREADS sets; the caller's limit is back on return
     with threadpool_limits(limits=1, user_api="blas"):
         for inp in it:
-            result = synthesize(inp, **synth_options)
+            result = (synthesizer or synthesize)(inp, **synth_options)
             doc = artifact_document(result)
             document_files(doc, inp.mission, root)      # validated before anything is written
             made.append((result, doc))
@@ -497,15 +500,17 @@ def write_design_set(docs: Sequence[dict], root: str | Path = ".") -> list[Desig
     return out
 
 
-def rebuild_failures(root: str | Path, loops: Iterable[str]) -> list[str]:
+def rebuild_failures(root: str | Path, loops: Iterable[str], *,
+                     synthesizer: Callable | None = None) -> list[str]:
     """Lines where a committed design is not equivalent to its re-synthesis from the current
     inputs (:func:`mgrs_design.certification.equivalence.design_equivalence`), naming each quantity and both
     values; the last digits may follow the CPU's BLAS kernels (another CPU is not a failure).
-    ``check --rebuild`` (:func:`mgrs_design.certification.gate.check_design_set`)."""
+    ``check --rebuild`` (:func:`mgrs_design.certification.gate.check_design_set`);
+    ``synthesizer`` as :func:`design_loops`."""
     from mgrs_design.certification.equivalence import design_equivalence
 
     root = Path(root)
-    made = design_loops(loops, root, write=False)
+    made = design_loops(loops, root, write=False, synthesizer=synthesizer)
     files = design_set_files([doc for _, doc, _ in made])
     fails = []
     for _, doc, _ in made:
