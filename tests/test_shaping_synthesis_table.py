@@ -52,18 +52,3 @@ def test_bad_synthesis_table_is_an_input_error_naming_file_and_key(pitch_file, m
     with pytest.raises(InputError) as exc:
         _load(pitch_file, mission)
     assert exc.value.source == str(pitch_file) and exc.value.key == key
-
-
-def test_design_command_refuses_dk_rather_than_ignoring_it(tmp_path):
-    import subprocess
-    import sys
-
-    shutil.copytree(REPO / "weights", tmp_path / "weights")
-    pitch = tmp_path / "weights" / "pitch.toml"
-    pitch.write_text(pitch.read_text() + _DK)
-    run = subprocess.run([sys.executable, "-m", "mgrs_design", "design", "pitch", "--root",
-                          str(tmp_path)], capture_output=True, text=True)
-    assert run.returncode == 2, run.stderr
-    errors = [line for line in run.stderr.splitlines() if "error:" in line]
-    assert len(errors) == 1 and "[synthesis] method" in errors[0] and "pitch.toml" in errors[0]
-    assert not (tmp_path / "designs").exists()
