@@ -137,8 +137,11 @@ def dk_controller(loop: str, mission, weights, space, *, initial_controller=None
                   frequencies=None) -> DKResult:
     """The D-K controller of ``loop`` as its weight file's ``[synthesis]`` table asks.
 
-    The entry point for ``[synthesis] method = "dk"``: the uncertain generalized plant of the
-    loop's box (:func:`uncertain_generalized_plant`), D-K iteration with the table's
+    The D-K iteration of ``[synthesis] method = "dk"`` on its own (the design command's path,
+    with certification, reduction and export, is
+    :func:`mgrs_design.robust.dk_design.synthesize_dk`): the uncertain generalized plant of the
+    loop's box with the small M-Delta model's repetitions (:func:`uncertain_generalized_plant`,
+    ``reduce=True``), D-K iteration with the table's
     ``max_iter``, ``max_order`` and ``mu_rtol`` (``weights.synthesis``), from
     ``initial_controller`` when given (e.g. the loop's H-infinity design). The controller's
     inputs and outputs are the loop's measurements and controls, as the H-infinity design's,
@@ -154,6 +157,6 @@ def dk_controller(loop: str, mission, weights, space, *, initial_controller=None
     syn = getattr(weights, "synthesis", None)
     if syn is not None:
         opts = {"max_iter": syn.max_iter, "max_order": syn.max_order, "mu_rtol": syn.mu_rtol}
-    plant = uncertain_generalized_plant(loop, mission, weights, space)
+    plant = uncertain_generalized_plant(loop, mission, weights, space, reduce=True)
     return mu_synthesis(plant, frequencies=frequencies, initial_controller=initial_controller,
                         **opts)
