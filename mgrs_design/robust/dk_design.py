@@ -45,6 +45,7 @@ from typing import Any, Callable, Iterable
 
 from mgrs_design.hinf.dk import DKConvergenceWarning, DKResult
 from mgrs_design.robust.dk_plant import mu_synthesis, uncertain_generalized_plant
+from mgrs_design.shaping.weights import SynthesisMethod
 from mgrs_design.synthesis import design as pipeline
 
 __all__ = ["STRUCTURE", "MuSynthesisEngineResult", "synthesize_loop", "synthesize_dk",
@@ -118,7 +119,8 @@ def synthesize_dk(inputs, *, frequencies=None, hinfnorm: Callable | None = None,
     Parameters
     ----------
     inputs : mgrs_design.synthesis.design.DesignInputs
-        Its weights' ``[synthesis]`` table gives ``max_iter``, ``max_order``, ``mu_rtol``.
+        Its weights' ``[synthesis]`` table gives ``max_iter``, ``max_order``, ``mu_rtol``
+        (without a table, the defaults of :class:`~mgrs_design.shaping.weights.SynthesisMethod`).
     frequencies : array_like, optional
         The D-K analysis grid, rad/s (default: 20 points per decade over the uncertain
         plant's dynamics, :func:`mgrs_design.linsys.frequency_grid`).
@@ -148,7 +150,8 @@ def synthesize_dk(inputs, *, frequencies=None, hinfnorm: Callable | None = None,
     from mgrs_design.robust.uncertainty import load_uncertainty, parameter_space
 
     hinfnorm = hinfnorm or hinf.hinfnorm
-    spec, loop = inputs.weights.synthesis, inputs.loop
+    # the table's bounds (its defaults without a table, when called from Python)
+    spec, loop = inputs.weights.synthesis or SynthesisMethod("dk"), inputs.loop
     space = parameter_space(loop, inputs.mission, load_uncertainty(inputs.root / MISSION_FILE))
     plant = uncertain_generalized_plant(loop, inputs.mission, inputs.weights, space,
                                         reduce=True)
