@@ -154,7 +154,7 @@ def main(argv=None) -> int:
         print(f"anchor (schur 120x120): {anchor * 1e3:.2f} ms; {args.loop}: {plant.n_delta} "
               f"Delta channels, {plant.A.shape[0]} plant states; {args.iterations} K steps "
               f"after the first, fits of order {args.order}, {args.points}-point grid "
-              f"{omega[0]:.3g} to {omega[-1]:.3g} rad/s")
+              f"{omega[0]:.3g} to {omega[-1]:.3g} rad/s", flush=True)
         K0 = as_arrays(hinf.hinfsyn(partitioned_plant(args.loop, inputs.mission,
                                                       inputs.weights, delay=True)).K)
         rows = [("ours from the H-infinity design",
@@ -170,10 +170,15 @@ def main(argv=None) -> int:
                 print("dkpy: not installed (optional)")
         times = {}
         for name, run in rows:
+            t0 = time.perf_counter()
             try:
                 mu, K, dt, peaks = run()
-            except Exception as exc:         # report, do not hide, a run that fails
-                print(f"{name}: failed ({type(exc).__name__}: {str(exc)[:200]})")
+            except KeyboardInterrupt:
+                raise
+            except BaseException as exc:     # report, do not hide, a run that fails (the
+                # LMI solver's Rust panics are BaseExceptions)
+                print(f"{name}: failed after {time.perf_counter() - t0:.1f} s "
+                      f"({type(exc).__name__}: {str(exc)[:200]})", flush=True)
                 continue
             times[name] = dt
             per = ", ".join(f"{p:.4f}" for p in peaks)
