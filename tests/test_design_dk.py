@@ -18,6 +18,7 @@ import pytest
 
 from mgrs_design.artifact.designset import design_set_files
 from mgrs_design.cli import main
+from mgrs_design.commands.design import format_summary
 from mgrs_design.errors import InputError
 from mgrs_design.robust.dk_design import design_loops, rebuild_failures, synthesize_dk
 from mgrs_design.synthesis.design import load_inputs, synthesize
@@ -108,6 +109,9 @@ def test_dk_stopped_by_its_iteration_bound_says_it_did_not_converge(tmp_path):
     dk = synthesize_dk(load_inputs("pitch", root)).metrics["mu_synthesis"]
     assert len(dk["iterations"]) == 1 and not dk["converged"]
     assert "max_iter=0" in dk["stop_reason"]
+    line = format_summary({"loop": "pitch", "gamma": 0.5, "peak_frequency_hz": 1e-3,
+                           "metrics": {"mu_synthesis": dk}})
+    assert "NOT converged" in line and f"{dk['iterations'][0]['peak_mu']:.4g}" in line
 
 
 def test_check_rebuild_accepts_the_dk_design(dk_project):
