@@ -25,7 +25,10 @@ as a ratio to an anchor computation run in the same process (the real Schur form
 seeded 120 x 120 matrix); with ``--mixed``, also the mixed-mu robust-performance bound of
 each final controller (``mixed_mu_certificate``, the certificate of ``mc``, noise scales at
 their specification). Then the full design of ``synthesize_dk`` with the weight file's own
-``[synthesis]`` bounds and default grid is timed (``--design``). No timed asserts.
+``[synthesis]`` bounds and default grid is timed (``--design``). ``--prescale`` scales the
+Delta channels by the constant diagonal scalings of the complex bound at the H-infinity
+design's peak first (the same mu for every controller; a better-conditioned unscaled start,
+which dkpy's LMI solver needs on these loops). No timed asserts.
 """
 
 from __future__ import annotations
@@ -98,6 +101,33 @@ def _dkpy(plant, omega, iterations, order):
     return float(mu), (K.A, K.B, K.C, K.D), dt, [float(np.max(r.mu_omega)) for r in res]
 
 
+def _prescaled(plant, K0, omega):
+    """The plant with its Delta channels scaled by the constant diagonal scalings of the
+    complex-mu bound of ``F_l(plant, K0)`` at its peak frequency: ``z_i -> d_i z_i``,
+    ``w_i -> w_i / d_i`` (a constant diagonal commutes with the structure, so the mu of every
+    closed loop is unchanged; only the unscaled start and the conditioning differ)."""
+    from mgrs_design.hinf.dk import DKConvergenceWarning
+    from mgrs_design.hinf.dk_scalings import complex_mu_upper, scaling_groups
+    from mgrs_design.linsys import freqresp_arrays, lft
+    from mgrs_design.robust.dk_plant import mu_synthesis
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DKConvergenceWarning)
+        w = mu_synthesis(plant, frequencies=omega, max_iter=0,
+                         initial_controller=K0).iterations[0].peak_frequency
+    G = freqresp_arrays(*lft((plant.A, plant.B, plant.C, plant.D), K0, n_control=plant.ncon,
+                             n_measurement=plant.nmeas), np.array([1j * w]))[0]
+    zg, wg, ng = scaling_groups(plant.blocks)
+    _, x = complex_mu_upper(G, zg, wg, fixed=ng - 1)
+    d = np.exp(x - x[ng - 1])
+    r = plant.n_delta
+    B, C, D = plant.B.copy(), plant.C.copy(), plant.D.copy()
+    B[:, :r] /= d[wg[:r]]
+    D[:, :r] /= d[wg[:r]]
+    C[:r] *= d[zg[:r]][:, None]
+    D[:r] *= d[zg[:r]][:, None]
+    return dataclasses.replace(plant, B=B, C=C, D=D)
+
+
 def _nominal_norm(inputs, K) -> float:
     from mgrs_design.hinf import hinfnorm
     from mgrs_design.linsys import is_stable, lft
@@ -127,6 +157,8 @@ def main(argv=None) -> int:
     ap.add_argument("--no-dkpy", action="store_true")
     ap.add_argument("--mixed", action="store_true")
     ap.add_argument("--design", action="store_true")
+    ap.add_argument("--prescale", action="store_true",
+                    help="scale the Delta channels by constant scalings first (mu unchanged)")
     args = ap.parse_args(argv)
     from threadpoolctl import threadpool_limits
 
@@ -157,6 +189,10 @@ def main(argv=None) -> int:
               f"{omega[0]:.3g} to {omega[-1]:.3g} rad/s", flush=True)
         K0 = as_arrays(hinf.hinfsyn(partitioned_plant(args.loop, inputs.mission,
                                                       inputs.weights, delay=True)).K)
+        if args.prescale:
+            plant = _prescaled(plant, K0, omega)
+            print("Delta channels prescaled by the constant scalings of the H-infinity "
+                  "design's peak", flush=True)
         rows = [("ours from the H-infinity design",
                  lambda: _ours(plant, omega, args.iterations, args.order, K0)),
                 ("ours from the unscaled uncertain plant",
