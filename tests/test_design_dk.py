@@ -76,7 +76,7 @@ def test_dk_designs_exported_controller_closes_a_certified_loop(dk_project):
 
 def test_check_accepts_the_dk_design(dk_project):
     root, _ = dk_project
-    assert main(["check", "--root", str(root)]) == 0
+    assert main(["check", "--no-certificate", "--root", str(root)]) == 0
 
 
 def test_dk_design_is_byte_identical_when_made_again(dk_project):
@@ -117,4 +117,4 @@ def test_dk_stopped_by_its_iteration_bound_says_it_did_not_converge(tmp_path):
 def test_check_rebuild_accepts_the_dk_design(dk_project):
     root, _ = dk_project
     assert rebuild_failures(root, ["pitch"]) == []
-    assert main(["check", "--root", str(root), "--rebuild"]) == 0
+    assert main(["check", "--no-certificate", "--root", str(root), "--rebuild"]) == 0

@@ -43,12 +43,10 @@ from mgrs_design.inputs.project import (DESIGNS_DIR, MISSION_FILE, THRUSTER_FILE
                                         loop_name)
 from mgrs_design.shaping import LoopWeights, load_weights
 
-__all__ = [
-    "DesignInputs", "DesignResult", "load_inputs", "synthesize", "artifact_document",
-    "design_loops", "weight_file", "MISSION_FILE", "THRUSTER_FILE",
-    "DESIGNS_DIR", "band_inverse_weight_max", "scaled_realization",
-    "write_design_set", "DesignWrite", "rebuild_failures", "gate_failures",
-]
+__all__ = ["DesignInputs", "DesignResult", "load_inputs", "synthesize", "artifact_document",
+           "design_loops", "weight_file", "MISSION_FILE", "THRUSTER_FILE", "DESIGNS_DIR",
+           "band_inverse_weight_max", "scaled_realization", "write_design_set", "DesignWrite",
+           "rebuild_failures", "gate_failures"]
 
 
 def weight_file(loop: str) -> Path:
@@ -506,10 +504,9 @@ def write_design_set(docs: Sequence[dict], root: str | Path = ".") -> list[Desig
 def rebuild_failures(root: str | Path, loops: Iterable[str], *,
                      synthesizer: Callable | None = None) -> list[str]:
     """Lines where a committed design is not equivalent to its re-synthesis from the current
-    inputs (:func:`mgrs_design.certification.equivalence.design_equivalence`), naming each quantity and both
-    values; the last digits may follow the CPU's BLAS kernels (another CPU is not a failure).
-    ``check --rebuild`` (:func:`mgrs_design.certification.gate.check_design_set`);
-    ``synthesizer`` as :func:`design_loops`."""
+    inputs (:func:`mgrs_design.certification.equivalence.design_equivalence`), naming each
+    quantity and both values; the last digits may follow the CPU's BLAS kernels (another CPU is
+    not a failure). ``check --rebuild``; ``synthesizer`` as :func:`design_loops`."""
     from mgrs_design.certification.equivalence import design_equivalence
 
     root = Path(root)
