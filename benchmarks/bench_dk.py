@@ -38,7 +38,7 @@ import numpy as np  # noqa: E402
 _ANCHOR = np.random.default_rng(0).standard_normal((120, 120))
 
 
-def _anchor() -> float:
+def anchor_seconds() -> float:
     """Median of five timings of the anchor (the real Schur form of a seeded 120 x 120)."""
     import scipy.linalg as sla
     times = []
@@ -107,7 +107,7 @@ def main(argv=None) -> int:
     from mgrs_design.hinf.dk_examples import distillation_rp_plant
     plant = distillation_rp_plant()
     omega = np.logspace(-3, 3, 61)
-    anchor = _anchor()
+    anchor = anchor_seconds()
     print(f"anchor (schur 120x120): {anchor * 1e3:.2f} ms; {args.iterations} iterations, "
           f"fits of order {args.order}, 61-point grid")
     rows = [("mgrs_design dk_iteration, plain least-squares fits (reweight=0)",

@@ -38,6 +38,7 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import sys  # noqa: E402
 import dataclasses  # noqa: E402
 import time  # noqa: E402
 import warnings  # noqa: E402
@@ -45,19 +46,9 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-_ANCHOR = np.random.default_rng(0).standard_normal((120, 120))
 REPO = Path(__file__).resolve().parents[1]
-
-
-def _anchor() -> float:
-    """Median of five timings of the anchor (the real Schur form of a seeded 120 x 120)."""
-    import scipy.linalg as sla
-    times = []
-    for _ in range(5):
-        t = time.perf_counter()
-        sla.schur(_ANCHOR)
-        times.append(time.perf_counter() - t)
-    return float(np.median(times))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_dk import anchor_seconds  # noqa: E402  (the anchor of the textbook D-K benchmark)
 
 
 def _common_mu(plant, K, omega) -> float:
@@ -182,7 +173,7 @@ def main(argv=None) -> int:
                                           points_per_decade=20)
         omega = np.geomspace(full[0], full[-1], args.points)
         dense = np.geomspace(full[0], full[-1], 2 * args.points + 1)
-        anchor = _anchor()
+        anchor = anchor_seconds()
         print(f"anchor (schur 120x120): {anchor * 1e3:.2f} ms; {args.loop}: {plant.n_delta} "
               f"Delta channels, {plant.A.shape[0]} plant states; {args.iterations} K steps "
               f"after the first, fits of order {args.order}, {args.points}-point grid "
