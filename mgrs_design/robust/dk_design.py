@@ -44,7 +44,6 @@ from pathlib import Path
 from typing import Any, Callable, Iterable
 
 from mgrs_design.hinf.dk import DKConvergenceWarning, DKResult
-from mgrs_design.robust.dk_plant import mu_synthesis, uncertain_generalized_plant
 from mgrs_design.shaping.weights import SynthesisMethod
 from mgrs_design.synthesis import design as pipeline
 
@@ -104,6 +103,7 @@ def _exported_mu(plant, K, frequencies) -> tuple[float, float]:
     import control as ct
 
     from mgrs_design.linsys import as_arrays
+    from mgrs_design.robust.dk_plant import mu_synthesis
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DKConvergenceWarning)      # max_iter=0: analysis only
@@ -147,6 +147,9 @@ def synthesize_dk(inputs, *, frequencies=None, hinfnorm: Callable | None = None,
     from mgrs_design import hinf
     from mgrs_design.inputs.project import MISSION_FILE
     from mgrs_design.linsys import as_arrays
+    # the uncertain plant needs the CasADi attitude model: imported for a D-K design only, so
+    # that H-infinity designs run without CasADi
+    from mgrs_design.robust.dk_plant import mu_synthesis, uncertain_generalized_plant
     from mgrs_design.robust.uncertainty import load_uncertainty, parameter_space
 
     hinfnorm = hinfnorm or hinf.hinfnorm
