@@ -319,43 +319,20 @@ def gate_failures(doc: dict, mission) -> list[str]:
 
 
 def check_verdict(root: Path, mission) -> dict:
-    """``mgrs-design check`` on the project's design set: every declared loop's verdict, its
-    mu certificate gates included (``certificate`` per loop)."""
+    """``mgrs-design check`` on the project's design set (:func:`~mgrs_design.certification.
+    gate.check_design_set`, the mu certificate gates included: a saved design leaves its
+    certificate stale until ``mgrs-design certify LOOP``, and the page says so as check does):
+    ``loops`` (each with ``verdict``, ``failures``, ``summary`` or ``certificate`` as the
+    command reports them; an unreadable file's error is its failure), ``failures`` and
+    ``passed``."""
     from mgrs_design.artifact import LOOPS
-    from mgrs_design.artifact.outputset import load_manifest
     from mgrs_design.artifact.setread import reading
-    from mgrs_design.certification.gate import check_design
-    from mgrs_design.certification.mu_gate import certificate_check
+    from mgrs_design.certification.gate import check_design_set
     from mgrs_design.synthesis.design import DESIGNS_DIR
-    from mgrs_design.errors import ArtifactError
 
-    ddir = Path(root) / DESIGNS_DIR
-    out: dict = {"loops": {}, "failures": []}
-    with reading(ddir):
-        try:
-            manifest = load_manifest(ddir)["files"]
-        except ArtifactError as exc:
-            manifest = None
-            out["failures"].append(f"content digest: {exc}")
-        for loop in LOOPS:
-            path = ddir / f"{loop}.json"
-            if not path.exists():
-                out["loops"][loop] = {"verdict": "missing", "failures": [
-                    f"{path}: missing: run mgrs-design design all"]}
-                continue
-            try:
-                fails, summary = check_design(path, root, mission, manifest=manifest)
-            except ArtifactError as exc:
-                out["loops"][loop] = {"verdict": "unreadable", "failures": [str(exc)]}
-                continue
-            # the certificate gates of the command (a saved design leaves its certificate
-            # stale until `mgrs-design certify LOOP`: the page says so, as check does)
-            cert = certificate_check(ddir, loop, manifest)
-            fails = list(fails) + list(cert.failures)
-            out["loops"][loop] = ({"verdict": "pass", "summary": summary, "failures": [],
-                                   "certificate": cert.as_dict()}
-                                  if not fails else {"verdict": "fail", "failures": fails,
-                                                     "certificate": cert.as_dict()})
-    out["passed"] = not out["failures"] and all(e["verdict"] == "pass"
-                                                for e in out["loops"].values())
-    return out
+    with reading(Path(root) / DESIGNS_DIR):
+        res = check_design_set(Path(root), mission, LOOPS)
+    loops = {loop: ({**e, "failures": [e["error"]]} if "error" in e else e)
+             for loop, e in res.report["loops"].items()}
+    return {"loops": loops, "failures": list(res.report["failures"]),
+            "passed": res.status == 0}
