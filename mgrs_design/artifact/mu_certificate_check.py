@@ -45,7 +45,7 @@ import numpy as np
 from mgrs_design.errors import InputError
 
 __all__ = ["CertificateVerdict", "verify_certificate", "verify_arrays", "stability_part",
-           "REQUIRED_KEYS"]
+           "stability_level", "REQUIRED_KEYS"]
 
 REQUIRED_KEYS = ("A", "B", "C", "D", "blocks", "frequencies_rad_s", "Dscale", "Gscale", "beta",
                  "interval_argument")
@@ -299,3 +299,18 @@ def verify_arrays(z: dict) -> CertificateVerdict:
     level = float(np.max(beta)) if not fails else math.inf
     valid = not fails
     return CertificateVerdict(valid, level, bool(valid and level < 1.0), fails, int(w.size))
+
+
+def stability_level(z: dict) -> tuple[float | None, str | None]:
+    """The robust-stability part of a file's arrays (:func:`stability_part`) as this verifier
+    finds it: ``(level, None)`` when verified, ``(None, None)`` when the file has no part or
+    its maker covered no level, ``(None, why)`` when it is refused."""
+    part = stability_part(z)
+    if part is None:
+        return None, None
+    if "failure" in part:
+        return None, part["failure"]
+    if np.asarray(part["frequencies_rad_s"]).size == 0:
+        return None, None                  # the maker found no level it could cover
+    v = verify_arrays(part)
+    return (float(v.level), None) if v.valid else (None, "; ".join(v.failures[:3]))

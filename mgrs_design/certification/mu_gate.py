@@ -120,22 +120,12 @@ def _binding(path: Path) -> dict:
 
 
 def _stability_level(path: Path) -> tuple[float | None, str | None]:
-    """``(level, None)`` of the file's robust-stability part as the independent verifier finds
-    it, ``(None, None)`` when the file has none, ``(None, why)`` when it is refused."""
-    from mgrs_design.artifact.mu_certificate_check import stability_part, verify_arrays
+    """The file's robust-stability part as the independent verifier finds it
+    (:func:`mgrs_design.artifact.mu_certificate_check.stability_level`)."""
+    from mgrs_design.artifact.mu_certificate_check import stability_level
 
     with np.load(path, allow_pickle=False) as z:
-        part = stability_part({k: z[k] for k in z.files})
-    if part is None:
-        return None, None
-    if "failure" in part:
-        return None, part["failure"]
-    if np.asarray(part["frequencies_rad_s"]).size == 0:
-        return None, None                  # the maker found no level it could cover
-    v = verify_arrays(part)
-    if not v.valid:
-        return None, "; ".join(v.failures[:3])
-    return float(v.level), None
+        return stability_level({k: z[k] for k in z.files})
 
 
 def certificate_check(designs_dir, loop: str, manifest: dict | None, *,

@@ -212,22 +212,14 @@ def design_certificate(loop: str, mission, uncertainty, weights, design, design_
 
 
 def _stability_level(data: bytes) -> tuple[float | None, str | None]:
-    """``(level, None)`` of the file's robust-stability part as the independent verifier finds
-    it, ``(None, None)`` when it holds no covered part, ``(None, why)`` when it is refused."""
+    """The robust-stability part of the file's bytes as the independent verifier finds it
+    (:func:`mgrs_design.artifact.mu_certificate_check.stability_level`)."""
     import io
 
-    from mgrs_design.artifact.mu_certificate_check import stability_part, verify_arrays
+    from mgrs_design.artifact.mu_certificate_check import stability_level
 
     with np.load(io.BytesIO(data), allow_pickle=False) as z:
-        part = stability_part({k: z[k] for k in z.files})
-    if part is None:
-        return None, None
-    if "failure" in part:
-        return None, part["failure"]
-    if np.asarray(part["frequencies_rad_s"]).size == 0:
-        return None, None
-    v = verify_arrays(part)
-    return (float(v.level), None) if v.valid else (None, "; ".join(v.failures[:3]))
+        return stability_level({k: z[k] for k in z.files})
 
 
 def certify_designs(root, loops: Iterable[str], *,
